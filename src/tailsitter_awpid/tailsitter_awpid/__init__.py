@@ -1,0 +1,1 @@
+"""Adaptive wavelet PID controller, per-phase guidance and the awpid node."""

@@ -1,0 +1,22 @@
+"""ament_python package tailsitter_wnn_id; also installs with ``pip install -e``."""
+from setuptools import find_packages, setup
+
+PACKAGE = "tailsitter_wnn_id"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    package_data={PACKAGE: ["*.yaml", "**/*.yaml"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=False,
+    maintainer="Tail-sitter SIL maintainers",
+    maintainer_email="maintainers@users.noreply.example",
+    description="Online wavelet-neural-network identifier (Morlet wavelets, IIR filter), baseline identifiers and the wnn_id node.",
+    license="Apache-2.0",
+    entry_points={"console_scripts": []},
+)
