@@ -1,0 +1,130 @@
+"""Replay: every message of a short bag arrives, in order, with its recorded bytes and stamps,
+with a /clock following the recorded times, at about the requested rate; bad input exits 2."""
+from __future__ import annotations
+
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+from bagfactory import TYPESTORE, qos
+
+from tailsitter_bringup.bagread import BagError
+from tailsitter_bringup.replay import ReplayOptions, qos_profile, replay
+
+RATE = 4.0
+
+
+def _cdr(msg) -> bytes:
+    return bytes(TYPESTORE.serialize_cdr(msg, msg.__msgtype__))
+
+
+def _same_content(received: list[bytes], recorded, topic) -> bool:
+    """Received CDR equals the recorded CDR up to DDS's trailing alignment padding."""
+    typename = next(m.msg.__msgtype__ for m in recorded if m.topic == topic)
+    return [_cdr(TYPESTORE.deserialize_cdr(raw, typename)) for raw in received] == [
+        _cdr(m.msg) for m in recorded if m.topic == topic]
+
+
+@pytest.mark.ros
+def test_replay_delivers_every_message_in_order_at_about_the_rate(short_bag):
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.serialization import deserialize_message
+    from nav_msgs.msg import Odometry
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import Float64MultiArray, String
+
+    bag, recorded = short_bag
+    types = {"/tailsitter/state": Odometry, "/tailsitter/awpid/gains": Float64MultiArray,
+             "/tailsitter/events": String, "/clock": Clock}
+    received: dict[str, list[tuple[float, bytes]]] = {t: [] for t in types}
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    proc = None
+    try:
+        node = rclpy.create_node("replay_test_listener", context=context)
+        for topic, typ in types.items():
+            node.create_subscription(
+                typ, topic, lambda raw, topic=topic: received[topic].append((time.monotonic(), raw)),
+                QoSProfile(depth=100), raw=True,
+            )
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "tailsitter_bringup.replay", str(bag), "--rate", str(RATE),
+             "--wait-for-subscribers"],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        )
+        deadline = time.monotonic() + 60.0
+        graph_qos = None
+        while proc.poll() is None and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.01)
+            if graph_qos is None and node.get_publishers_info_by_topic("/tailsitter/events"):
+                graph_qos = node.get_publishers_info_by_topic("/tailsitter/events")[0].qos_profile
+        drain_until = time.monotonic() + 1.0
+        while time.monotonic() < drain_until:
+            executor.spin_once(timeout_sec=0.01)
+        assert proc.poll() == 0, proc.communicate(timeout=5)
+        node.destroy_node()
+    finally:
+        if proc is not None and proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=10)
+        context.try_shutdown()
+
+    for topic in ("/tailsitter/state", "/tailsitter/awpid/gains", "/tailsitter/events"):
+        assert _same_content([raw for _, raw in received[topic]], recorded, topic), topic
+    stamps = [deserialize_message(raw, Odometry).header.stamp for _, raw in received["/tailsitter/state"]]
+    assert [s.sec * 10**9 + s.nanosec for s in stamps] == [
+        m.t_ns for m in recorded if m.topic == "/tailsitter/state"]
+    clock_ns = [(c.clock.sec * 10**9 + c.clock.nanosec)
+                for c in (deserialize_message(raw, Clock) for _, raw in received["/clock"])]
+    assert clock_ns == sorted({m.t_ns for m in recorded}), "one /clock per recorded log time, in order"
+    # recorded QoS offered again (durability transient_local on events)
+    assert graph_qos is not None and graph_qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
+    assert graph_qos.reliability == ReliabilityPolicy.RELIABLE
+    # paced: 1.95 s of recording at RATE; generous sanity bound only (timings belong in benchmarks)
+    state_wall = [w for w, _ in received["/tailsitter/state"]]
+    expected = 1.95 / RATE
+    assert 0.5 * expected < state_wall[-1] - state_wall[0] < 10 * expected
+
+
+def test_recorded_qos_maps_to_rclpy_profile():
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
+
+    profile = qos_profile([qos("BEST_EFFORT", "TRANSIENT_LOCAL", depth=3)])
+    assert (profile.history, profile.depth) == (HistoryPolicy.KEEP_LAST, 3)
+    assert profile.reliability == ReliabilityPolicy.BEST_EFFORT
+    assert profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+    assert profile.deadline.nanoseconds == 0, "rosbag2's infinite duration means unset"
+    mixed = qos_profile([qos("RELIABLE", "TRANSIENT_LOCAL"), qos("BEST_EFFORT", "VOLATILE")])
+    assert (mixed.reliability, mixed.durability) == (ReliabilityPolicy.BEST_EFFORT, DurabilityPolicy.VOLATILE)
+    assert qos_profile([]).reliability == ReliabilityPolicy.RELIABLE
+
+
+def test_unknown_topic_is_rejected_naming_it(short_bag):
+    bag, _ = short_bag
+    with pytest.raises(BagError, match="/nope"):
+        replay(ReplayOptions(run_dir=bag, topics=("/nope",)))
+
+
+def test_corrupt_bag_is_rejected(tmp_path, short_bag):
+    bag, _ = short_bag
+    mcap = next(bag.glob("*.mcap"))
+    mcap.write_bytes(mcap.read_bytes()[:200])
+    with pytest.raises(BagError, match=str(bag)):
+        replay(ReplayOptions(run_dir=bag, rate=1000.0), stop=threading.Event())
+
+
+@pytest.mark.parametrize("make", ["missing", "not_a_bag"])
+def test_bad_run_dir_exits_2(tmp_path, make):
+    run_dir = tmp_path / make
+    if make == "not_a_bag":
+        run_dir.mkdir()
+    result = subprocess.run([sys.executable, "-m", "tailsitter_bringup.replay", str(run_dir)],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2
+    assert str(run_dir) in result.stderr
