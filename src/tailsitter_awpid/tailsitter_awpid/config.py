@@ -1,0 +1,171 @@
+"""Configuration of the AWPID controller (pydantic v2; every tunable number lives here).
+
+Units: gains are the per-sample gains of the velocity-form PID of eq 32 (actuator unit per
+error unit); angles in rad, positions in m, speeds in m/s, times in s. Unknown keys are
+rejected and every error names the bad key. No ROS import: the awpid node rebuilds this model
+from its ROS parameters.
+"""
+from __future__ import annotations
+
+from typing import Annotated, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+CHANNELS = ("delta_a", "delta_e", "delta_t", "delta_r")
+"""Actuator channels u1..u4 in the paper's order."""
+
+Y12_NAMES = ("pn", "pe", "pd", "u", "v", "w", "p", "q", "r", "phi", "theta", "psi")
+"""The paper's output vector; the identifier's sensitivity rows are in this order."""
+
+ERROR_NAMES = Y12_NAMES + ("Va", "h")
+"""Signals a channel's error can be built from (reference minus measurement).
+
+pn pe pd: NED position (m); u v w: body FRD velocity (m/s); p q r: body rates (rad/s);
+phi theta psi: body-axis components (about body x, y, z) of the quaternion attitude error
+(rad), equal to the Euler-angle errors for small errors in level flight and free of the
+Euler singularity at theta = 90 deg; Va: speed (m/s); h: altitude (m).
+"""
+
+ErrorName = Literal[
+    "pn", "pe", "pd", "u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "Va", "h"
+]
+OutputName = Literal["pn", "pe", "pd", "u", "v", "w", "p", "q", "r", "phi", "theta", "psi"]
+
+
+class StrictModel(BaseModel):
+    """Base of every config model: unknown keys are errors, values are validated on assignment."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+class GainTriple(StrictModel):
+    """kp, ki, kd of one channel (eq 32), or a per-gain learning rate / bound (eqs 33-35)."""
+
+    kp: float
+    ki: float
+    kd: float
+
+    def as_tuple(self) -> tuple[float, float, float]:
+        return (self.kp, self.ki, self.kd)
+
+
+class ChannelConfig(StrictModel):
+    """One actuator's adaptive incremental PID.
+
+    ``error`` maps signal names (ERROR_NAMES) to weights: the channel's scalar error is
+    ``sum(weight * (reference - measurement))``. ``sensitivity_output`` names the row of the
+    identifier's (12, 4) sensitivity d(y_hat)/d(u) that drives this channel's gain adaptation;
+    ``sensitivity_sign`` is the sign with which that output enters the channel error (+1 when
+    the error is reference minus that output, -1 when it enters negated).
+    """
+
+    error: dict[ErrorName, float] = Field(min_length=1)
+    gains: GainTriple
+    learning_rates: GainTriple
+    gain_min: GainTriple
+    gain_max: GainTriple
+    limits: tuple[float, float] = Field(description="actuator bounds: rad, or throttle 0..1")
+    sensitivity_output: OutputName
+    sensitivity_sign: Literal[-1, 1] = 1
+
+    @model_validator(mode="after")
+    def _check_bounds(self) -> "ChannelConfig":
+        lo, hi = self.limits
+        if not lo < hi:
+            raise ValueError(f"limits: lower bound {lo} must be below upper bound {hi}")
+        for name in ("kp", "ki", "kd"):
+            g, gmin, gmax = (getattr(m, name) for m in (self.gains, self.gain_min, self.gain_max))
+            if not gmin <= g <= gmax:
+                raise ValueError(
+                    f"gains.{name} = {g} lies outside [gain_min.{name}, gain_max.{name}]"
+                    f" = [{gmin}, {gmax}]"
+                )
+            if getattr(self.learning_rates, name) < 0:
+                raise ValueError(f"learning_rates.{name} must be >= 0")
+        return self
+
+
+class Channels(StrictModel):
+    """The four channels u1..u4 (delta_a, delta_e, delta_t, delta_r)."""
+
+    delta_a: ChannelConfig
+    delta_e: ChannelConfig
+    delta_t: ChannelConfig
+    delta_r: ChannelConfig
+
+    def ordered(self) -> list[ChannelConfig]:
+        return [getattr(self, name) for name in CHANNELS]
+
+
+class HoverOuterLoop(StrictModel):
+    """Hover (body x vertical): horizontal position error -> tilt of the thrust axis.
+
+    a_des = kp_pos * (p_ref - p) + kd_pos * (v_ref - v) in the NED horizontal plane (m/s^2),
+    limited to tan(max_tilt_rad) * g; the reference body x axis is along (a_des - g).
+    """
+
+    kp_pos: float = Field(ge=0, description="1/s^2")
+    kd_pos: float = Field(ge=0, description="1/s")
+    max_tilt_rad: float = Field(gt=0, lt=1.2)
+    heading_rad: float = Field(0.0, description="direction the belly (body z) faces in hover")
+
+
+class TakeoffGuidance(StrictModel):
+    """Vertical climb from the ground to ``target_altitude_m``, holding the start position."""
+
+    kind: Literal["takeoff"]
+    target_altitude_m: float = Field(gt=0)
+    climb_rate_mps: float = Field(gt=0)
+    climb_accel_mps2: float = Field(gt=0, description="ramp of the climb-rate reference")
+    outer: HoverOuterLoop
+
+
+class LandingGuidance(StrictModel):
+    """Vertical descent holding the start position, slowing near the ground, motor cut on contact.
+
+    The climb-rate reference is -descent_rate_mps above flare_altitude_m and
+    -touchdown_rate_mps below it (blended linearly in between, no step); at
+    h <= motor_cut_altitude_m the throttle is cut to its lower limit and adaptation stops.
+    """
+
+    kind: Literal["landing"]
+    descent_rate_mps: float = Field(gt=0)
+    flare_altitude_m: float = Field(gt=0)
+    touchdown_rate_mps: float = Field(gt=0)
+    climb_accel_mps2: float = Field(gt=0, description="ramp of the climb-rate reference")
+    motor_cut_altitude_m: float = Field(ge=0)
+    outer: HoverOuterLoop
+
+
+class CruiseGuidance(StrictModel):
+    """Straight and level: hold airspeed, the start altitude and heading.
+
+    Outer loops: theta_ref = theta_trim + kp_h (h_ref - h) - kd_h hdot (limited),
+    phi_ref = kp_psi * wrap(psi_ref - psi) (limited).
+    """
+
+    kind: Literal["cruise"]
+    airspeed_mps: float = Field(gt=0)
+    theta_trim_rad: float
+    kp_h: float = Field(ge=0, description="rad/m")
+    kd_h: float = Field(ge=0, description="rad s/m")
+    max_pitch_offset_rad: float = Field(gt=0)
+    kp_psi: float = Field(ge=0, description="rad/rad")
+    max_bank_rad: float = Field(gt=0)
+
+
+Guidance = Annotated[
+    Union[TakeoffGuidance, LandingGuidance, CruiseGuidance], Field(discriminator="kind")
+]
+
+
+class ControllerConfig(StrictModel):
+    """Everything the AWPID controller needs: step, guidance, outer loops and the 4 channels."""
+
+    dt_s: float = Field(gt=0, description="controller period (s), the sim step")
+    gravity_mps2: float = Field(9.81, gt=0)
+    sensitivity_clip: float = Field(
+        gt=0, description="|d(y_hat)/d(u)| is clipped to this before it drives adaptation"
+    )
+    guidance: Guidance
+    channels: Channels

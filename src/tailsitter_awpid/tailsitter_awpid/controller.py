@@ -1,0 +1,104 @@
+"""The AWPID controller: guidance -> errors -> four adaptive incremental PIDs (eqs 32-35).
+
+One :meth:`Controller.step` per sim step, in the order of docs/architecture.md. The object
+holds all its state (PID memory, gains, guidance latches), so the in-process runner and the
+awpid node produce the same numbers from the same inputs.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from tailsitter_sim.frames import rotation_body_to_ned
+
+from .attitude import attitude_error
+from .config import CHANNELS, ERROR_NAMES, Y12_NAMES, ControllerConfig, CruiseGuidance
+from .guidance import CruiseHoldGuidance, HoverGuidance
+from .pid import AdaptiveIncrementalPID
+
+THROTTLE = CHANNELS.index("delta_t")
+
+
+@dataclass(frozen=True)
+class ControllerOutput:
+    """Result of one controller step.
+
+    command: (4,) delta_a, delta_e, delta_t, delta_r (rad, throttle 0..1), u(k).
+    reference: (13,) x13-shaped reference tracked at this instant
+        [pn pe pd (NED, m), u v w (body FRD of the measured attitude, m/s),
+         e0 e1 e2 e3 (reference attitude, body -> NED), p q r (rad/s)].
+    gains: (4, 3) kp ki kd per channel, the gains used for ``command``.
+    errors: (4,) the channel errors e(k) the PIDs saw.
+    events: names of events that happened at this step (e.g. "motor_cut").
+    """
+
+    command: np.ndarray
+    reference: np.ndarray
+    gains: np.ndarray
+    errors: np.ndarray
+    events: tuple[str, ...] = ()
+
+
+class Controller:
+    """Adaptive wavelet PID of section 4.3 with the guidance of one phase."""
+
+    def __init__(self, config: ControllerConfig, initial_command: np.ndarray) -> None:
+        self.config = config
+        channels = config.channels.ordered()
+        self.weights = np.array(
+            [[ch.error.get(name, 0.0) for name in ERROR_NAMES] for ch in channels]
+        )  # (4, 14): channel error = weights @ error signals
+        self.sensitivity_rows = np.array([Y12_NAMES.index(ch.sensitivity_output) for ch in channels])
+        self.sensitivity_signs = np.array([float(ch.sensitivity_sign) for ch in channels])
+        self.pid = AdaptiveIncrementalPID(
+            gains=[ch.gains.as_tuple() for ch in channels],
+            learning_rates=[ch.learning_rates.as_tuple() for ch in channels],
+            gain_min=[ch.gain_min.as_tuple() for ch in channels],
+            gain_max=[ch.gain_max.as_tuple() for ch in channels],
+            u_min=[ch.limits[0] for ch in channels],
+            u_max=[ch.limits[1] for ch in channels],
+            u_initial=initial_command,
+        )
+        g = config.guidance
+        if isinstance(g, CruiseGuidance):
+            self.guidance = CruiseHoldGuidance(g)
+        else:
+            self.guidance = HoverGuidance(g, config.gravity_mps2, config.dt_s)
+        self._motor_cut = False
+
+    def channel_sensitivity(self, sensitivity: np.ndarray) -> np.ndarray:
+        """(4,) s_j = sign_j * d(y_hat[row_j])/d(u_j), clipped to +-sensitivity_clip."""
+        s = sensitivity[self.sensitivity_rows, np.arange(len(CHANNELS))] * self.sensitivity_signs
+        clip = self.config.sensitivity_clip
+        return np.clip(np.nan_to_num(s, nan=0.0, posinf=clip, neginf=-clip), -clip, clip)
+
+    def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray) -> ControllerOutput:
+        """u(k) from the measured state x13 (see docs/architecture.md) and the (12, 4)
+        identifier sensitivity d(y_hat)/d(u) at time ``t`` (s)."""
+        p_ned = x13[0:3]
+        v_body = x13[3:6]
+        e = x13[6:10] / np.linalg.norm(x13[6:10])
+        omega = x13[10:13]
+        R = rotation_body_to_ned(e)
+        v_ned = R @ v_body
+        ref = self.guidance.reference(t, p_ned, v_ned, e)
+        v_ref_body = R.T @ ref.v_ned
+        signals = np.empty(len(ERROR_NAMES))
+        signals[0:3] = ref.p_ned - p_ned
+        signals[3:6] = v_ref_body - v_body
+        signals[6:9] = -omega  # rate reference is zero
+        signals[9:12] = attitude_error(e, ref.e)
+        signals[12] = ref.Va - float(np.linalg.norm(v_body))
+        signals[13] = ref.h + p_ned[2]
+        errors = self.weights @ signals
+        events: tuple[str, ...] = ()
+        if ref.motor_cut and not self._motor_cut:
+            self._motor_cut = True
+            events = ("motor_cut",)
+        self.pid.step(errors, self.channel_sensitivity(sensitivity), adapt=not self._motor_cut)
+        if self._motor_cut:  # the next increment starts from the cut throttle
+            self.pid.u[THROTTLE] = self.pid.u_min[THROTTLE]
+        command = self.pid.u.copy()
+        reference = np.concatenate((ref.p_ned, v_ref_body, ref.e, np.zeros(3)))
+        return ControllerOutput(command, reference, self.pid.gains.copy(), errors, events)

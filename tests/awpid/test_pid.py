@@ -1,0 +1,73 @@
+"""Eq 32 against a hand computation, the gain rules 33-35 (sign, bounds, freeze), anti-windup."""
+import numpy as np
+import pytest
+
+from tailsitter_awpid.pid import AdaptiveIncrementalPID
+
+
+def make_pid(gains=(2.0, 0.5, 0.25), mu=(0.0, 0.0, 0.0), lo=-1e9, hi=1e9, u0=0.0,
+             gmin=(-100.0, -100.0, -100.0), gmax=(100.0, 100.0, 100.0)):
+    return AdaptiveIncrementalPID(
+        gains=[gains], learning_rates=[mu], gain_min=[gmin], gain_max=[gmax],
+        u_min=[lo], u_max=[hi], u_initial=[u0],
+    )
+
+
+def test_eq32_matches_hand_computation():
+    pid = make_pid(u0=0.3)
+    errors = [1.0, 0.5, -0.25, 2.0]
+    # by hand: u(k) = u(k-1) + kp (e - e1) + ki e + kd (e - 2 e1 + e2), history starts at e(0)
+    # k=0: e1 = e2 = 1.0 -> 0.3 + 0 + 0.5 + 0 = 0.8
+    # k=1: e=0.5, e1=1, e2=1 -> 0.8 + 2(-0.5) + 0.25 + 0.25(0.5 - 2 + 1) = -0.075
+    # k=2: e=-0.25, e1=0.5, e2=1 -> -0.075 + 2(-0.75) - 0.125 + 0.25(-0.25 - 1 + 1) = -1.7625
+    # k=3: e=2, e1=-0.25, e2=0.5 -> -1.7625 + 4.5 + 1.0 + 0.25(2 + 0.5 + 0.5) = 4.4875
+    expected = [0.8, -0.075, -1.7625, 4.4875]
+    got = [pid.step(np.array([e]), np.array([0.0]))[0] for e in errors]
+    assert got == pytest.approx(expected, abs=1e-12)
+
+
+def test_gain_update_follows_the_error_gradient_sign():
+    # Gamma = e * s; kp += mu Gamma (e - e1), ki += mu Gamma e, kd += mu Gamma (e - 2e1 + e2)
+    pid = make_pid(gains=(1.0, 1.0, 1.0), mu=(0.1, 0.2, 0.3))
+    pid.step(np.array([0.0]), np.array([0.0]))
+    pid.step(np.array([1.0]), np.array([2.0]))  # e=1, e1=0, e2=0, Gamma = 2
+    assert pid.gains[0] == pytest.approx([1.0 + 0.1 * 2 * 1, 1.0 + 0.2 * 2 * 1, 1.0 + 0.3 * 2 * 1])
+    # a negative sensitivity (output falls when u rises) moves the gains the other way
+    neg = make_pid(gains=(1.0, 1.0, 1.0), mu=(0.1, 0.2, 0.3))
+    neg.step(np.array([0.0]), np.array([0.0]))
+    neg.step(np.array([1.0]), np.array([-2.0]))
+    assert np.all(neg.gains[0] < 1.0)
+
+
+def test_gains_stay_within_bounds():
+    pid = make_pid(gains=(1.0, 1.0, 1.0), mu=(10.0, 10.0, 10.0), gmin=(0.5, 0.5, 0.5), gmax=(1.5, 1.2, 1.1))
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        pid.step(rng.normal(size=1) * 5, rng.normal(size=1) * 5)
+        assert np.all(pid.gains >= 0.5) and np.all(pid.gains <= [1.5, 1.2, 1.1])
+
+
+def test_adaptation_frozen_while_saturated():
+    pid = make_pid(gains=(1.0, 1.0, 1.0), mu=(0.1, 0.1, 0.1), lo=-1.0, hi=1.0)
+    for _ in range(5):
+        pid.step(np.array([10.0]), np.array([1.0]))  # drives u to +1 at once
+    assert pid.saturated[0]
+    frozen = pid.gains.copy()
+    pid.step(np.array([12.0]), np.array([1.0]))
+    np.testing.assert_array_equal(pid.gains, frozen)
+
+
+def test_anti_windup_leaves_saturation_as_soon_as_the_error_reverses():
+    pid = make_pid(gains=(0.0, 0.1, 0.0), lo=-1.0, hi=1.0)
+    for _ in range(1000):  # a long saturation: a position-form integrator would reach 1000
+        u = pid.step(np.array([10.0]), np.array([0.0]))[0]
+    assert u == 1.0
+    u = pid.step(np.array([-1.0]), np.array([0.0]))[0]
+    assert u == pytest.approx(0.9)  # one step later it is off the limit by ki * e
+
+
+def test_no_adaptation_when_asked():
+    pid = make_pid(gains=(1.0, 1.0, 1.0), mu=(1.0, 1.0, 1.0))
+    pid.step(np.array([0.0]), np.array([1.0]))
+    pid.step(np.array([1.0]), np.array([1.0]), adapt=False)
+    np.testing.assert_array_equal(pid.gains, [[1.0, 1.0, 1.0]])
