@@ -1,42 +1,66 @@
-"""Quaternion attitude references and errors, including hover (theta = 90 deg)."""
+"""Scalar quaternion fast path against tailsitter_sim.frames, errors at theta = 90 deg, hover tilt."""
 import math
 
 import numpy as np
 import pytest
-from tailsitter_sim.frames import quaternion_from_euler, rotation_body_to_ned
+from tailsitter_sim.frames import (
+    euler_from_quaternion,
+    quaternion_error,
+    quaternion_from_euler,
+    rotation_body_to_ned,
+    rotation_vector_from_quaternion,
+)
 
-from tailsitter_awpid.attitude import attitude_error, quaternion_from_axes
-from tailsitter_awpid.guidance import hover_attitude
+from tailsitter_awpid.attitude import attitude_error, rotate, rotate_inverse, tilt_from_up, yaw_of
 from tailsitter_awpid.config import HoverOuterLoop
+from tailsitter_awpid.guidance import hover_attitude, upright
+
+RNG = np.random.default_rng(3)
+
+
+def random_quaternion():
+    q = RNG.normal(size=4)
+    return tuple(q / np.linalg.norm(q))
+
+
+def test_fast_path_agrees_with_frames():
+    for _ in range(50):
+        e, e_ref, v = random_quaternion(), random_quaternion(), tuple(RNG.normal(size=3))
+        R = rotation_body_to_ned(e)
+        np.testing.assert_allclose(rotate(e, v), R @ v, atol=1e-12)
+        np.testing.assert_allclose(rotate_inverse(e, v), R.T @ v, atol=1e-12)
+        expected = rotation_vector_from_quaternion(quaternion_error(e_ref, e))
+        np.testing.assert_allclose(attitude_error(e, e_ref), expected, atol=1e-10)
+        if abs(euler_from_quaternion(e)[1]) < 1.2:
+            assert yaw_of(e) == pytest.approx(euler_from_quaternion(e)[2], abs=1e-12)
 
 
 def test_small_errors_equal_euler_errors_in_level_flight():
-    e = quaternion_from_euler(0.0, 0.0, 0.0)
-    e_ref = quaternion_from_euler(0.01, -0.02, 0.03)
+    e = tuple(quaternion_from_euler(0.0, 0.0, 0.0))
+    e_ref = tuple(quaternion_from_euler(0.01, -0.02, 0.03))
     np.testing.assert_allclose(attitude_error(e, e_ref), [0.01, -0.02, 0.03], atol=1e-3)
 
 
 def test_error_is_smooth_at_theta_90_deg():
-    e = quaternion_from_euler(0.0, math.pi / 2, 0.0)
-    e_ref = quaternion_from_euler(0.0, math.pi / 2 - 0.05, 0.0)
-    err = attitude_error(e, e_ref)
-    np.testing.assert_allclose(err, [0.0, -0.05, 0.0], atol=1e-9)
-    # rotating about body x in hover (a turn about the vertical) shows up on the x component
-    R = rotation_body_to_ned(e)
-    assert R[:, 0] == pytest.approx([0.0, 0.0, -1.0], abs=1e-12)  # body x points up
+    e = tuple(quaternion_from_euler(0.0, math.pi / 2, 0.0))
+    e_ref = tuple(quaternion_from_euler(0.0, math.pi / 2 - 0.05, 0.0))
+    np.testing.assert_allclose(attitude_error(e, e_ref), [0.0, -0.05, 0.0], atol=1e-9)
+    # a turn about the vertical in hover is a rotation about body x: the roll component
+    turned = tuple(quaternion_from_euler(0.0, math.pi / 2, 0.1))
+    np.testing.assert_allclose(np.abs(attitude_error(e, turned)), [0.1, 0.0, 0.0], atol=1e-9)
 
 
-def test_quaternion_from_axes_rebuilds_a_rotation():
-    e = quaternion_from_euler(0.3, 1.2, -0.7)
-    R = rotation_body_to_ned(e)
-    np.testing.assert_allclose(quaternion_from_axes(R[:, 0], R[:, 2]), e, atol=1e-12)
+def test_tilt_from_up_maps_up_onto_b():
+    b = np.array([0.2, -0.1, -1.0])
+    b /= np.linalg.norm(b)
+    np.testing.assert_allclose(rotate(tilt_from_up(tuple(b)), (0.0, 0.0, -1.0)), b, atol=1e-12)
 
 
 def test_hover_outer_loop_tilts_thrust_toward_the_position_error():
     outer = HoverOuterLoop(kp_pos=1.0, kd_pos=0.0, max_tilt_rad=0.3, heading_rad=0.0)
-    upright = hover_attitude(outer, 9.81, np.zeros(2), np.zeros(2))
-    np.testing.assert_allclose(upright, quaternion_from_euler(0.0, math.pi / 2, 0.0), atol=1e-12)
-    x_axis = rotation_body_to_ned(hover_attitude(outer, 9.81, np.array([100.0, 0.0]), np.zeros(2)))[:, 0]
-    tilt = math.acos(-x_axis[2])
+    up = upright(0.0)
+    level = hover_attitude(outer, 9.81, up, (0.0, 0.0), (0.0, 0.0))
+    np.testing.assert_allclose(level, quaternion_from_euler(0.0, math.pi / 2, 0.0), atol=1e-12)
+    x_axis = rotate(hover_attitude(outer, 9.81, up, (100.0, 0.0), (0.0, 0.0)), (1.0, 0.0, 0.0))
     assert x_axis[0] > 0 and abs(x_axis[1]) < 1e-12  # toward north
-    assert tilt == pytest.approx(0.3)  # limited to max_tilt_rad
+    assert math.acos(-x_axis[2]) == pytest.approx(0.3)  # limited to max_tilt_rad

@@ -1,61 +1,78 @@
-"""Attitude references and errors on unit quaternions (no Euler singularity).
+"""Attitude references and errors on unit quaternions (no Euler singularity), scalar fast path.
 
 Quaternions are scalar-first ``e = (e0, e1, e2, e3)`` rotating body FRD to NED, as in x13
-(docs/architecture.md); the generic quaternion algebra is tailsitter_sim.frames'.
+(docs/architecture.md). These run every controller step (100 Hz, inside a loop that must do
+thousands of steps per second), so they work on plain float tuples; the general-purpose
+array versions are tailsitter_sim.frames', and tests/awpid check that both agree.
 """
 from __future__ import annotations
 
 import math
 
-import numpy as np
-from tailsitter_sim.frames import (
-    euler_from_quaternion,
-    quaternion_error,
-    rotation_vector_from_quaternion,
-)
+Quat = tuple[float, float, float, float]
+Vec3 = tuple[float, float, float]
 
 
-def quaternion_from_axes(x_axis: np.ndarray, z_hint: np.ndarray) -> np.ndarray:
-    """Quaternion of the body frame whose x axis (NED) is ``x_axis`` and whose z axis is the
-    component of ``z_hint`` orthogonal to it (both normalised here); y = z cross x."""
-    bx = x_axis / np.linalg.norm(x_axis)
-    bz = z_hint - np.dot(z_hint, bx) * bx
-    bz = bz / np.linalg.norm(bz)
-    by = np.cross(bz, bx)
-    return quaternion_from_rotation(np.column_stack((bx, by, bz)))
+def rotate(e: Quat, v: Vec3) -> Vec3:
+    """v_ned of a body vector v: v + 2 e0 (ev x v) + 2 ev x (ev x v), ev = (e1, e2, e3)."""
+    e0, x, y, z = e
+    tx = 2.0 * (y * v[2] - z * v[1])
+    ty = 2.0 * (z * v[0] - x * v[2])
+    tz = 2.0 * (x * v[1] - y * v[0])
+    return (
+        v[0] + e0 * tx + y * tz - z * ty,
+        v[1] + e0 * ty + z * tx - x * tz,
+        v[2] + e0 * tz + x * ty - y * tx,
+    )
 
 
-def quaternion_from_rotation(R: np.ndarray) -> np.ndarray:
-    """Unit quaternion (e0 >= 0) of a body-to-NED rotation matrix (Shepperd's method)."""
-    trace = R[0, 0] + R[1, 1] + R[2, 2]
-    if trace > 0.0:
-        s = 2.0 * math.sqrt(1.0 + trace)
-        e = np.array([0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s])
-    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
-        e = np.array([(R[2, 1] - R[1, 2]) / s, 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s])
-    elif R[1, 1] > R[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
-        e = np.array([(R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s])
-    else:
-        s = 2.0 * math.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
-        e = np.array([(R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s])
-    return e if e[0] >= 0.0 else -e
+def rotate_inverse(e: Quat, v: Vec3) -> Vec3:
+    """v_body of a NED vector v (rotation by the conjugate)."""
+    return rotate((e[0], -e[1], -e[2], -e[3]), v)
 
 
-def attitude_error(e: np.ndarray, e_ref: np.ndarray) -> np.ndarray:
+def multiply(a: Quat, b: Quat) -> Quat:
+    """Hamilton product a * b (rotation b first, then a)."""
+    a0, a1, a2, a3 = a
+    b0, b1, b2, b3 = b
+    return (
+        a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
+        a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
+        a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1,
+        a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0,
+    )
+
+
+def attitude_error(e: Quat, e_ref: Quat) -> Vec3:
     """Body-axis rotation vector (rad) that takes the actual attitude ``e`` onto ``e_ref``.
 
-    The rotation vector of q_err = conj(e) * e_ref (short way): components about body x, y, z
-    of the actual body frame, the "reference minus measurement" of roll, pitch and yaw. Smooth
-    everywhere, including theta = 90 deg.
+    The rotation vector of q_err = conj(e) * e_ref, the short way: components about body x,
+    y, z of the actual body frame, i.e. "reference minus measurement" of roll, pitch and yaw.
+    Smooth everywhere, including theta = 90 deg.
     """
-    return rotation_vector_from_quaternion(quaternion_error(e_ref, e))
+    w, x, y, z = multiply((e[0], -e[1], -e[2], -e[3]), e_ref)
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    s = math.sqrt(x * x + y * y + z * z)
+    k = 2.0 if s < 1e-12 else 2.0 * math.atan2(s, w) / s
+    return (k * x, k * y, k * z)
 
 
-def yaw_of(e: np.ndarray) -> float:
-    """ZYX yaw psi (rad) of a quaternion; used in level flight only (undefined at theta = 90 deg)."""
-    return float(euler_from_quaternion(e)[2])
+def tilt_from_up(b: Vec3) -> Quat:
+    """Shortest rotation (NED) taking the up vector (0, 0, -1) onto the unit vector ``b``.
+
+    q = normalise(1 + up.b, up x b) = normalise(1 - b_d, b_e, -b_n, 0); defined for every b
+    except straight down.
+    """
+    w, x, y = 1.0 - b[2], b[1], -b[0]
+    n = math.sqrt(w * w + x * x + y * y)
+    return (w / n, x / n, y / n, 0.0)
+
+
+def yaw_of(e: Quat) -> float:
+    """ZYX yaw psi (rad); used in level flight only (undefined at theta = 90 deg)."""
+    e0, e1, e2, e3 = e
+    return math.atan2(2.0 * (e0 * e3 + e1 * e2), e0 * e0 + e1 * e1 - e2 * e2 - e3 * e3)
 
 
 def wrap_angle(angle: float) -> float:

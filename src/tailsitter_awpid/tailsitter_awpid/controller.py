@@ -6,13 +6,12 @@ awpid node produce the same numbers from the same inputs.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from tailsitter_sim.frames import rotation_body_to_ned
-
-from .attitude import attitude_error
+from .attitude import attitude_error, rotate, rotate_inverse
 from .config import CHANNELS, ERROR_NAMES, Y12_NAMES, ControllerConfig, CruiseGuidance
 from .guidance import CruiseHoldGuidance, HoverGuidance
 from .pid import AdaptiveIncrementalPID
@@ -51,6 +50,7 @@ class Controller:
         )  # (4, 14): channel error = weights @ error signals
         self.sensitivity_rows = np.array([Y12_NAMES.index(ch.sensitivity_output) for ch in channels])
         self.sensitivity_signs = np.array([float(ch.sensitivity_sign) for ch in channels])
+        self._columns = np.arange(len(CHANNELS))
         self.pid = AdaptiveIncrementalPID(
             gains=[ch.gains.as_tuple() for ch in channels],
             learning_rates=[ch.learning_rates.as_tuple() for ch in channels],
@@ -68,29 +68,31 @@ class Controller:
         self._motor_cut = False
 
     def channel_sensitivity(self, sensitivity: np.ndarray) -> np.ndarray:
-        """(4,) s_j = sign_j * d(y_hat[row_j])/d(u_j), clipped to +-sensitivity_clip."""
-        s = sensitivity[self.sensitivity_rows, np.arange(len(CHANNELS))] * self.sensitivity_signs
+        """(4,) s_j = sign_j * d(y_hat[row_j])/d(u_j), non-finite -> 0, clipped to +-clip."""
+        s = sensitivity[self.sensitivity_rows, self._columns] * self.sensitivity_signs
+        s[~np.isfinite(s)] = 0.0
         clip = self.config.sensitivity_clip
-        return np.clip(np.nan_to_num(s, nan=0.0, posinf=clip, neginf=-clip), -clip, clip)
+        return np.minimum(np.maximum(s, -clip), clip)
 
     def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray) -> ControllerOutput:
         """u(k) from the measured state x13 (see docs/architecture.md) and the (12, 4)
         identifier sensitivity d(y_hat)/d(u) at time ``t`` (s)."""
-        p_ned = x13[0:3]
-        v_body = x13[3:6]
-        e = x13[6:10] / np.linalg.norm(x13[6:10])
-        omega = x13[10:13]
-        R = rotation_body_to_ned(e)
-        v_ned = R @ v_body
+        pn, pe, pd, u, v, w, e0, e1, e2, e3, p, q, r = x13.tolist()
+        n = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3)
+        e = (e0 / n, e1 / n, e2 / n, e3 / n)
+        p_ned = (pn, pe, pd)
+        v_ned = rotate(e, (u, v, w))
         ref = self.guidance.reference(t, p_ned, v_ned, e)
-        v_ref_body = R.T @ ref.v_ned
-        signals = np.empty(len(ERROR_NAMES))
-        signals[0:3] = ref.p_ned - p_ned
-        signals[3:6] = v_ref_body - v_body
-        signals[6:9] = -omega  # rate reference is zero
-        signals[9:12] = attitude_error(e, ref.e)
-        signals[12] = ref.Va - float(np.linalg.norm(v_body))
-        signals[13] = ref.h + p_ned[2]
+        v_ref = rotate_inverse(e, ref.v_ned)
+        att = attitude_error(e, ref.e)
+        speed = math.sqrt(u * u + v * v + w * w)
+        signals = np.array((
+            ref.p_ned[0] - pn, ref.p_ned[1] - pe, ref.p_ned[2] - pd,
+            v_ref[0] - u, v_ref[1] - v, v_ref[2] - w,
+            -p, -q, -r,  # the rate reference is zero
+            att[0], att[1], att[2],
+            ref.Va - speed, ref.h + pd,
+        ))
         errors = self.weights @ signals
         events: tuple[str, ...] = ()
         if ref.motor_cut and not self._motor_cut:
@@ -99,6 +101,5 @@ class Controller:
         self.pid.step(errors, self.channel_sensitivity(sensitivity), adapt=not self._motor_cut)
         if self._motor_cut:  # the next increment starts from the cut throttle
             self.pid.u[THROTTLE] = self.pid.u_min[THROTTLE]
-        command = self.pid.u.copy()
-        reference = np.concatenate((ref.p_ned, v_ref_body, ref.e, np.zeros(3)))
-        return ControllerOutput(command, reference, self.pid.gains.copy(), errors, events)
+        reference = np.array((*ref.p_ned, *v_ref, *ref.e, 0.0, 0.0, 0.0))
+        return ControllerOutput(self.pid.u.copy(), reference, self.pid.gains.copy(), errors, events)

@@ -11,43 +11,46 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 from tailsitter_sim.frames import quaternion_from_euler
 
-from .attitude import quaternion_from_axes, wrap_angle, yaw_of
+from .attitude import Quat, Vec3, multiply, tilt_from_up, wrap_angle, yaw_of
 from .config import CruiseGuidance, HoverOuterLoop, LandingGuidance, TakeoffGuidance
 
 
 @dataclass(frozen=True)
 class Reference:
-    """What the controller tracks at one instant (SI units, NED / body FRD -> NED quaternion)."""
+    """What the controller tracks at one instant (SI units, NED, body FRD -> NED quaternion)."""
 
-    p_ned: np.ndarray  # (3,) m
-    v_ned: np.ndarray  # (3,) m/s
-    e: np.ndarray  # (4,) reference attitude quaternion
+    p_ned: Vec3  # m
+    v_ned: Vec3  # m/s
+    e: Quat  # reference attitude
     Va: float  # m/s, speed reference
     h: float  # m, altitude reference
     motor_cut: bool = False  # landing: throttle to its lower limit, adaptation off
 
 
-def hover_attitude(
-    outer: HoverOuterLoop, gravity: float, p_err_ne: np.ndarray, v_err_ne: np.ndarray
-) -> np.ndarray:
+def upright(heading_rad: float) -> Quat:
+    """Hover attitude: body x up (theta = 90 deg), belly (body z) facing ``heading_rad``."""
+    return tuple(float(c) for c in quaternion_from_euler(0.0, math.pi / 2, heading_rad))
+
+
+def hover_attitude(outer: HoverOuterLoop, gravity: float, e_upright: Quat,
+                   p_err_ne: tuple[float, float], v_err_ne: tuple[float, float]) -> Quat:
     """Hover outer loop: horizontal position/velocity errors (NED north, east) -> attitude.
 
-    The thrust (body x) axis is tilted along the demanded horizontal acceleration
-    a = kp_pos * p_err + kd_pos * v_err (limited to g * tan(max_tilt)); the belly (body z)
-    faces ``heading_rad`` in the horizontal plane.
+    The thrust (body x) axis is tilted from the vertical toward the demanded horizontal
+    acceleration a = kp_pos * p_err + kd_pos * v_err (|a| limited to g tan(max_tilt)):
+    body x along (a - g), g = (0, 0, +g) NED, by the shortest rotation from ``e_upright``
+    (see :func:`upright`).
     """
-    a = outer.kp_pos * p_err_ne + outer.kd_pos * v_err_ne
+    an = outer.kp_pos * p_err_ne[0] + outer.kd_pos * v_err_ne[0]
+    ae = outer.kp_pos * p_err_ne[1] + outer.kd_pos * v_err_ne[1]
     a_max = gravity * math.tan(outer.max_tilt_rad)
-    norm = math.hypot(a[0], a[1])
+    norm = math.hypot(an, ae)
     if norm > a_max:
-        a = a * (a_max / norm)
-    x_axis = np.array([a[0], a[1], -gravity])  # thrust along (a - g), g = (0, 0, +g) in NED
-    z_hint = np.array([math.cos(outer.heading_rad), math.sin(outer.heading_rad), 0.0])
-    return quaternion_from_axes(x_axis, z_hint)
+        an, ae = an * a_max / norm, ae * a_max / norm
+    n = math.sqrt(an * an + ae * ae + gravity * gravity)
+    return multiply(tilt_from_up((an / n, ae / n, -gravity / n)), e_upright)
 
 
 class VerticalProfile:
@@ -74,11 +77,13 @@ class HoverGuidance:
         self.cfg = cfg
         self.gravity = gravity
         self.dt = dt
-        self.hold_ne: np.ndarray | None = None
+        self.hold_ne: tuple[float, float] | None = None
+        self.upright = upright(cfg.outer.heading_rad)
         self.profile: VerticalProfile | None = None
         self.motor_cut = False
 
-    def _climb_command(self, h_ref: float, h: float) -> float:
+    def _climb_command(self, h_ref: float) -> float:
+        """Climb-rate command (m/s, up positive) at the reference altitude ``h_ref``."""
         cfg = self.cfg
         if isinstance(cfg, TakeoffGuidance):
             # decelerate so that the climb ends exactly at the target (v^2 = 2 a d)
@@ -87,20 +92,21 @@ class HoverGuidance:
         blend = min(1.0, max(0.0, h_ref / cfg.flare_altitude_m))
         return -(cfg.touchdown_rate_mps + blend * (cfg.descent_rate_mps - cfg.touchdown_rate_mps))
 
-    def reference(self, t: float, p_ned: np.ndarray, v_ned: np.ndarray, e: np.ndarray) -> Reference:
+    def reference(self, t: float, p_ned: Vec3, v_ned: Vec3, e: Quat) -> Reference:
         """Reference at time ``t`` (s) from the measured NED position/velocity; one call per step."""
         cfg = self.cfg
         h = -p_ned[2]
         if self.profile is None:
-            self.hold_ne = p_ned[:2].copy()
+            self.hold_ne = (p_ned[0], p_ned[1])
             self.profile = VerticalProfile(h, cfg.climb_accel_mps2, self.dt)
-        h_ref, climb = self.profile.advance(self._climb_command(self.profile.h, h))
+        h_ref, climb = self.profile.advance(self._climb_command(self.profile.h))
         if isinstance(cfg, LandingGuidance) and h <= cfg.motor_cut_altitude_m:
             self.motor_cut = True
-        e_ref = hover_attitude(cfg.outer, self.gravity, self.hold_ne - p_ned[:2], -v_ned[:2])
-        p_ref = np.array([self.hold_ne[0], self.hold_ne[1], -h_ref])
-        v_ref = np.array([0.0, 0.0, -climb])
-        return Reference(p_ref, v_ref, e_ref, abs(climb), h_ref, self.motor_cut)
+        hold_n, hold_e = self.hold_ne
+        e_ref = hover_attitude(cfg.outer, self.gravity, self.upright, (hold_n - p_ned[0], hold_e - p_ned[1]),
+                               (-v_ned[0], -v_ned[1]))
+        return Reference((hold_n, hold_e, -h_ref), (0.0, 0.0, -climb), e_ref, abs(climb), h_ref,
+                         self.motor_cut)
 
 
 class CruiseHoldGuidance:
@@ -108,22 +114,20 @@ class CruiseHoldGuidance:
 
     def __init__(self, cfg: CruiseGuidance) -> None:
         self.cfg = cfg
-        self.start: tuple[float, np.ndarray, float, float] | None = None  # t0, p0, h0, psi0
+        self.start: tuple[float, Vec3, float, float] | None = None  # t0, p0, h0, psi0
 
-    def reference(self, t: float, p_ned: np.ndarray, v_ned: np.ndarray, e: np.ndarray) -> Reference:
+    def reference(self, t: float, p_ned: Vec3, v_ned: Vec3, e: Quat) -> Reference:
         """Reference at time ``t`` (s) from the measured NED position/velocity and attitude."""
         cfg = self.cfg
         psi = yaw_of(e)
         if self.start is None:
-            self.start = (t, p_ned.copy(), -p_ned[2], psi)
+            self.start = (t, p_ned, -p_ned[2], psi)
         t0, p0, h_ref, psi_ref = self.start
         h, hdot = -p_ned[2], -v_ned[2]
         pitch_offset = cfg.kp_h * (h_ref - h) - cfg.kd_h * hdot
         pitch_offset = min(cfg.max_pitch_offset_rad, max(-cfg.max_pitch_offset_rad, pitch_offset))
         phi_ref = min(cfg.max_bank_rad, max(-cfg.max_bank_rad, cfg.kp_psi * wrap_angle(psi_ref - psi)))
-        e_ref = quaternion_from_euler(phi_ref, cfg.theta_trim_rad + pitch_offset, psi_ref)
-        track = np.array([math.cos(psi_ref), math.sin(psi_ref), 0.0])
-        v_ref = cfg.airspeed_mps * track
-        p_ref = p0 + v_ref * (t - t0)
-        p_ref[2] = -h_ref
-        return Reference(p_ref, v_ref, e_ref, cfg.airspeed_mps, h_ref)
+        e_ref = tuple(float(c) for c in quaternion_from_euler(phi_ref, cfg.theta_trim_rad + pitch_offset, psi_ref))
+        vn, ve = cfg.airspeed_mps * math.cos(psi_ref), cfg.airspeed_mps * math.sin(psi_ref)
+        p_ref = (p0[0] + vn * (t - t0), p0[1] + ve * (t - t0), -h_ref)
+        return Reference(p_ref, (vn, ve, 0.0), e_ref, cfg.airspeed_mps, h_ref)

@@ -44,6 +44,7 @@ class AdaptiveIncrementalPID:
         self.u = np.clip(np.array(u_initial, dtype=float), self.u_min, self.u_max)
         self.e1: np.ndarray | None = None  # e(k-1); None until the first step
         self.e2: np.ndarray | None = None  # e(k-2)
+        self._regressors = np.empty_like(self.gains)
 
     @property
     def saturated(self) -> np.ndarray:
@@ -57,20 +58,19 @@ class AdaptiveIncrementalPID:
         adapted first (eqs 33-35, using e(k)) and u(k) is computed with the adapted gains.
         ``adapt=False`` freezes every gain for this step.
         """
-        e = np.asarray(e, dtype=float)
         if self.e1 is None:
             self.e1 = e.copy()
             self.e2 = e.copy()
-        # increments of eq 32: columns kp, ki, kd
-        regressors = np.stack((e - self.e1, e, e - 2.0 * self.e1 + self.e2), axis=1)
+        regressors = self._regressors  # columns: increments of kp, ki, kd in eq 32
+        regressors[:, 0] = e - self.e1
+        regressors[:, 1] = e
+        regressors[:, 2] = regressors[:, 0] - (self.e1 - self.e2)
         if adapt:
-            gamma = e * s  # persistent signal
-            frozen = self.saturated
-            update = self.learning_rates * (gamma[:, None] * regressors)
-            update[frozen] = 0.0
-            self.gains = np.clip(self.gains + update, self.gain_min, self.gain_max)
-        du = np.einsum("ij,ij->i", self.gains, regressors)  # eq 32
-        self.u = np.clip(self.u + du, self.u_min, self.u_max)
+            gamma = e * s * ~self.saturated  # persistent signal, zero on a saturated channel
+            gains = self.gains + self.learning_rates * (gamma[:, None] * regressors)
+            self.gains = np.minimum(np.maximum(gains, self.gain_min), self.gain_max)
+        u = self.u + (self.gains * regressors).sum(axis=1)  # eq 32
+        self.u = np.minimum(np.maximum(u, self.u_min), self.u_max)
         self.e2 = self.e1
         self.e1 = e
         return self.u
