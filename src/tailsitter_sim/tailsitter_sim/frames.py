@@ -1,0 +1,134 @@
+"""State-vector layout, frames and quaternion helpers shared by every package.
+
+Conventions (docs/architecture.md, DESIGN.md section 3):
+
+- World frame NED, body frame FRD, SI units, radians.
+- ``x13 = [pn pe pd u v w e0 e1 e2 e3 p q r]``: position NED (m), body velocity (m/s), unit
+  quaternion ``e`` scalar-first rotating body FRD vectors into NED (Beard & McLain's ``e``),
+  body rates (rad/s). This is what the plant integrates.
+- ``y12 = [pn pe pd u v w p q r phi theta psi]``: the paper's output vector, ZYX Euler angles.
+- ``delta = [delta_a delta_e delta_t delta_r]``: surfaces in rad, throttle 0..1.
+
+All functions take and return numpy float arrays; none imports ROS.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+STATE_NAMES = ("pn", "pe", "pd", "u", "v", "w", "p", "q", "r", "phi", "theta", "psi")
+X13_NAMES = ("pn", "pe", "pd", "u", "v", "w", "e0", "e1", "e2", "e3", "p", "q", "r")
+INPUT_NAMES = ("delta_a", "delta_e", "delta_t", "delta_r")
+
+# index slices into x13
+POSITION = slice(0, 3)
+VELOCITY = slice(3, 6)
+QUATERNION = slice(6, 10)
+RATES = slice(10, 13)
+
+
+def as_vector(value, n: int, name: str) -> np.ndarray:
+    """``value`` as a float array of shape (n,); ValueError naming ``name`` otherwise."""
+    array = np.asarray(value, dtype=float)
+    if array.shape != (n,):
+        raise ValueError(f"{name} must have {n} elements, got shape {array.shape}")
+    return array
+
+
+def quaternion_from_euler(phi: float, theta: float, psi: float) -> np.ndarray:
+    """Unit quaternion [e0 e1 e2 e3] (body FRD -> NED) of ZYX Euler angles in rad (B&M appendix B)."""
+    cph, sph = math.cos(phi / 2), math.sin(phi / 2)
+    cth, sth = math.cos(theta / 2), math.sin(theta / 2)
+    cps, sps = math.cos(psi / 2), math.sin(psi / 2)
+    return np.array([
+        cps * cth * cph + sps * sth * sph,
+        cps * cth * sph - sps * sth * cph,
+        cps * sth * cph + sps * cth * sph,
+        sps * cth * cph - cps * sth * sph,
+    ])
+
+
+def euler_from_quaternion(e) -> np.ndarray:
+    """ZYX Euler angles [phi theta psi] in rad of a unit quaternion [e0 e1 e2 e3] (B&M appendix B).
+
+    At theta = +-90 deg roll and yaw are not separable; the split returned there is the one
+    of atan2 and is only an output (the plant never integrates Euler angles).
+    """
+    e0, e1, e2, e3 = (float(c) for c in e)
+    phi = math.atan2(2 * (e0 * e1 + e2 * e3), e0 * e0 + e3 * e3 - e1 * e1 - e2 * e2)
+    theta = math.asin(max(-1.0, min(1.0, 2 * (e0 * e2 - e1 * e3))))
+    psi = math.atan2(2 * (e0 * e3 + e1 * e2), e0 * e0 + e1 * e1 - e2 * e2 - e3 * e3)
+    return np.array([phi, theta, psi])
+
+
+def rotation_body_to_ned(e) -> np.ndarray:
+    """3x3 rotation R with v_ned = R @ v_body for the unit quaternion e (B&M appendix B)."""
+    e0, e1, e2, e3 = (float(c) for c in e)
+    return np.array([
+        [e1 * e1 + e0 * e0 - e2 * e2 - e3 * e3, 2 * (e1 * e2 - e3 * e0), 2 * (e1 * e3 + e2 * e0)],
+        [2 * (e1 * e2 + e3 * e0), e2 * e2 + e0 * e0 - e1 * e1 - e3 * e3, 2 * (e2 * e3 - e1 * e0)],
+        [2 * (e1 * e3 - e2 * e0), 2 * (e2 * e3 + e1 * e0), e3 * e3 + e0 * e0 - e1 * e1 - e2 * e2],
+    ])
+
+
+def quaternion_multiply(a, b) -> np.ndarray:
+    """Hamilton product a * b of scalar-first quaternions (rotation b first, then a)."""
+    a0, a1, a2, a3 = (float(c) for c in a)
+    b0, b1, b2, b3 = (float(c) for c in b)
+    return np.array([
+        a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
+        a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
+        a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1,
+        a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0,
+    ])
+
+
+def quaternion_conjugate(e) -> np.ndarray:
+    """Conjugate (the inverse of a unit quaternion): [e0 -e1 -e2 -e3]."""
+    return np.array([e[0], -e[1], -e[2], -e[3]], dtype=float)
+
+
+def quaternion_error(e_ref, e) -> np.ndarray:
+    """Attitude error quaternion q_err = conj(e) * e_ref, expressed in the current body frame.
+
+    Rotating the body by q_err brings it onto the reference. Sign-fixed to the short way
+    (q_err[0] >= 0). Singularity-free: use ``rotation_vector_from_quaternion`` to turn it into
+    a body-axis error (rad) for roll/pitch/yaw-rate channels.
+    """
+    q = quaternion_multiply(quaternion_conjugate(e), e_ref)
+    return q if q[0] >= 0 else -q
+
+
+def rotation_vector_from_quaternion(q) -> np.ndarray:
+    """Rotation vector (axis * angle, rad) of a unit quaternion; angle in [0, pi] for q0 >= 0."""
+    q = np.asarray(q, dtype=float)
+    if q[0] < 0:
+        q = -q
+    s = math.sqrt(q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    if s < 1e-12:
+        return 2.0 * q[1:4]
+    angle = 2.0 * math.atan2(s, q[0])
+    return q[1:4] * (angle / s)
+
+
+def quaternion_from_rotation_vector(rv) -> np.ndarray:
+    """Unit quaternion of a rotation vector (axis * angle, rad)."""
+    rv = np.asarray(rv, dtype=float)
+    angle = math.sqrt(float(rv @ rv))
+    if angle < 1e-12:
+        q = np.concatenate(([1.0], 0.5 * rv))
+        return q / np.linalg.norm(q)
+    return np.concatenate(([math.cos(angle / 2)], math.sin(angle / 2) * rv / angle))
+
+
+def x13_from_state12(y12) -> np.ndarray:
+    """x13 from the paper's 12-state vector [pn pe pd u v w p q r phi theta psi]."""
+    y = as_vector(y12, 12, "y12 " + " ".join(STATE_NAMES))
+    return np.concatenate((y[0:6], quaternion_from_euler(y[9], y[10], y[11]), y[6:9]))
+
+
+def state12_from_x13(x13) -> np.ndarray:
+    """The paper's 12-state vector [pn pe pd u v w p q r phi theta psi] from x13."""
+    x = as_vector(x13, 13, "x13 " + " ".join(X13_NAMES))
+    return np.concatenate((x[0:6], x[10:13], euler_from_quaternion(x[6:10])))

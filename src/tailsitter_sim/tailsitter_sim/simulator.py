@@ -1,0 +1,243 @@
+"""The stateful simulator that the sim node and the in-process runner both drive.
+
+One ``step(command)`` advances one output period 1/rate_hz: the command is validated
+(NaN/Inf rejected, last valid command held), clipped to the vehicle's limits, passed through
+the optional first-order actuator lag, and held over ``substeps`` RK4 steps; ground contact is
+resolved after every substep. Everything random (turbulence, sensor noise) comes from numpy
+Generators seeded from ``seed``, each with its own stream, drawn in a fixed order once per
+step: the same seed gives the same numbers, bit for bit.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from .environment import DrydenGust
+from .frames import (INPUT_NAMES, QUATERNION, as_vector, quaternion_from_rotation_vector, quaternion_multiply,
+                     rotation_body_to_ned, state12_from_x13, x13_from_state12)
+from .plant import Plant
+from .vehicle import Vehicle
+
+
+class _Config(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class ActuatorLag(_Config):
+    """First-order lag time constants per input, s (0 = the command acts at once)."""
+
+    delta_a: float = Field(0.0, ge=0)
+    delta_e: float = Field(0.0, ge=0)
+    delta_t: float = Field(0.0, ge=0)
+    delta_r: float = Field(0.0, ge=0)
+
+
+class SensorNoise(_Config):
+    """Gaussian noise on the measured state and the IMU (standard deviations)."""
+
+    enabled: bool = False
+    position: float = Field(0.02, ge=0, description="m, each NED axis")
+    velocity: float = Field(0.05, ge=0, description="m/s, each body axis")
+    attitude: float = Field(0.002, ge=0, description="rad, small rotation about each body axis")
+    rates: float = Field(0.002, ge=0, description="rad/s, each body axis (also the gyro)")
+    accel: float = Field(0.05, ge=0, description="m/s^2, specific force, each body axis")
+
+
+class SimConfig(_Config):
+    """The ``sim:`` section of a phase file."""
+
+    rate_hz: float = Field(100.0, gt=0, description="output (and command) rate, Hz")
+    substeps: int = Field(1, ge=1, description="RK4 steps per output period (docs/model.md: convergence)")
+    actuator_lag: ActuatorLag = ActuatorLag()
+    wind_ned: tuple[float, float, float] = Field((0.0, 0.0, 0.0), description="steady wind, m/s, NED")
+    turbulence: Literal["none", "light", "moderate", "severe"] = "none"
+    turbulence_altitude: float = Field(10.0, gt=0, description="m, sets the MIL-F-8785C intensities/lengths")
+    turbulence_airspeed: float = Field(7.2, gt=0, description="m/s, frozen-turbulence airspeed of the filters")
+    sensor_noise: SensorNoise = SensorNoise()
+    ground_contact: bool = True
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something that happened at time t (s): kind in EVENT_KINDS, a readable detail, numbers."""
+
+    t: float
+    kind: str
+    detail: str
+    values: dict = field(default_factory=dict)
+
+
+EVENT_KINDS = ("liftoff", "touchdown", "crash", "rejected_command")
+
+
+class Simulator:
+    """The plant with state, time, actuators, ground, wind, turbulence and sensors."""
+
+    def __init__(self, vehicle: Vehicle | str, config: SimConfig | None = None, seed: int = 0):
+        self.plant = Plant(vehicle)
+        self.vehicle = self.plant.vehicle
+        self.config = config if config is not None else SimConfig()
+        self.seed = int(seed)
+        self.dt = 1.0 / self.config.rate_hz
+        self.substep_dt = self.dt / self.config.substeps
+        tau = np.array([getattr(self.config.actuator_lag, name) for name in INPUT_NAMES])
+        # exact zero-order-hold discretisation of the lag over one substep
+        self._lag_gain = np.where(tau > 0, -np.expm1(-self.substep_dt / np.where(tau > 0, tau, 1.0)), 1.0)
+        self._wind_ned = np.array(self.config.wind_ned, dtype=float)
+        self.reset()
+
+    # ------------------------------------------------------------------ set-up
+    def reset(self, x13=None, delta=None) -> None:
+        """Start again at t = 0 from x13 (default: at rest on the tail at the origin).
+
+        With ground contact, pd must be <= 0; at pd = 0 the vehicle stands on the ground and
+        must then be at rest. ``delta`` is the initial actuator position and held command
+        (default: all zero). The random streams restart from the seed.
+        """
+        if x13 is None:
+            x13 = x13_from_state12([0, 0, 0, 0, 0, 0, 0, 0, 0, 0, math.pi / 2, 0])
+        x = as_vector(x13, 13, "x13").copy()
+        if not np.all(np.isfinite(x)):
+            raise ValueError(f"x13 must be finite, got {x.tolist()}")
+        norm = np.linalg.norm(x[QUATERNION])
+        if norm < 1e-9:
+            raise ValueError("x13 quaternion e0..e3 must not be zero")
+        x[QUATERNION] /= norm
+        self.on_ground = False
+        if self.config.ground_contact:
+            if x[2] > 0:
+                raise ValueError(f"x13 pd = {x[2]} m is below the ground (pd <= 0 with ground contact)")
+            if x[2] == 0:
+                if np.any(x[3:6] != 0) or np.any(x[10:13] != 0):
+                    raise ValueError("x13 on the ground (pd = 0) must be at rest (u v w p q r = 0)")
+                self.on_ground = True
+        self.x13 = x
+        self.command = np.zeros(4) if delta is None else self.plant.clip(delta)
+        self.delta = self.command.copy()
+        self.step_count = 0
+        self.rejected_commands = 0
+        self.crashed = False
+        noise_seq, gust_seq = np.random.SeedSequence(self.seed).spawn(2)
+        self._noise_rng = np.random.default_rng(noise_seq)
+        self.gust_body = np.zeros(3)
+        self._gust = None
+        if self.config.turbulence != "none":
+            self._gust = DrydenGust(self.config.turbulence, self.config.turbulence_altitude,
+                                    self.config.turbulence_airspeed, self.dt, np.random.default_rng(gust_seq))
+            self.gust_body = self._gust.gust.copy()
+        self._measure()
+
+    def reset_state12(self, y12, delta=None) -> None:
+        """``reset`` from the paper's 12-state initial conditions [pn pe pd u v w p q r phi theta psi]."""
+        self.reset(x13_from_state12(y12), delta)
+
+    # ------------------------------------------------------------------ outputs
+    @property
+    def t(self) -> float:
+        """Simulated time, s (step count / rate, no accumulated rounding)."""
+        return self.step_count / self.config.rate_hz
+
+    def state12(self) -> np.ndarray:
+        """The true state as the paper's 12-vector."""
+        return state12_from_x13(self.x13)
+
+    def measured_x13(self) -> np.ndarray:
+        """The state with this step's sensor noise (the true state when noise is off)."""
+        return self._measured.copy()
+
+    def imu(self) -> tuple[np.ndarray, np.ndarray]:
+        """(gyro rad/s, specific force m/s^2), body FRD, with this step's noise if enabled."""
+        return self._gyro.copy(), self._accel.copy()
+
+    def specific_force(self) -> np.ndarray:
+        """True specific force (non-gravitational force / mass), m/s^2, body FRD."""
+        x = self.x13
+        g_body = rotation_body_to_ned(x[QUATERNION]).T @ np.array([0.0, 0.0, self.plant.gravity])
+        if self.on_ground:
+            return -g_body  # the ground carries the weight
+        fm = self.plant.forces_moments(x, self.delta, self._wind_ned, self.gust_body)
+        return fm[:3] / self.plant.mass - g_body
+
+    # ------------------------------------------------------------------ stepping
+    def step(self, command) -> list[Event]:
+        """Advance one output period with ``command`` = [da de dt dr] held; return the events."""
+        cmd = as_vector(command, 4, "command")
+        events: list[Event] = []
+        if np.all(np.isfinite(cmd)):
+            self.command = self.plant.clip(cmd)
+        else:
+            self.rejected_commands += 1
+            events.append(Event(self.t, "rejected_command",
+                                f"non-finite command {cmd.tolist()} rejected; holding {self.command.tolist()}",
+                                {"count": self.rejected_commands}))
+        if self._gust is not None:
+            self.gust_body = self._gust.sample().copy()
+        if not self.crashed:
+            for i in range(self.config.substeps):
+                t_sub = (self.step_count + (i + 1) / self.config.substeps) / self.config.rate_hz
+                self.delta = self.delta + self._lag_gain * (self.command - self.delta)
+                events.extend(self._substep(t_sub))
+                if self.crashed:
+                    break
+        self.step_count += 1
+        self._measure()
+        return events
+
+    def _substep(self, t_sub: float) -> list[Event]:
+        if self.on_ground:
+            fm = self.plant.forces_moments(self.x13, self.delta, self._wind_ned, self.gust_body)
+            f_down = (rotation_body_to_ned(self.x13[QUATERNION]) @ fm[:3])[2]
+            if f_down >= 0:
+                return []  # the ground holds the vehicle: no sinking, sliding or turning
+            self.on_ground = False
+            events = [Event(t_sub, "liftoff", f"net upward force {-f_down:.3f} N", {"net_up_force": float(-f_down)})]
+        else:
+            events = []
+        x_next = self.plant.rk4_step(self.x13, self.delta, self.substep_dt, self._wind_ned, self.gust_body)
+        if self.config.ground_contact and x_next[2] >= 0:
+            events.append(self._touch_ground(t_sub, x_next))
+        else:
+            self.x13 = x_next
+        return events
+
+    def _touch_ground(self, t_sub: float, x_next: np.ndarray) -> Event:
+        """Contact with the ground at pd = 0: a touchdown (settle, no bounce) or a crash."""
+        R = rotation_body_to_ned(x_next[QUATERNION])
+        vertical_speed = float((R @ x_next[3:6])[2])  # m/s, positive down
+        tilt = math.acos(max(-1.0, min(1.0, -R[2, 0])))  # body x from vertical (up)
+        ground = self.vehicle.ground
+        x = x_next.copy()
+        x[2] = 0.0
+        x[3:6] = 0.0
+        x[10:13] = 0.0
+        self.x13 = x
+        self.on_ground = True
+        values = {"vertical_speed": vertical_speed, "tilt": tilt}
+        if vertical_speed > ground.max_touchdown_speed or tilt > ground.max_tilt:
+            self.crashed = True
+            return Event(t_sub, "crash", f"ground contact at {vertical_speed:.3f} m/s, tilt {math.degrees(tilt):.1f} deg "
+                         f"(limits {ground.max_touchdown_speed} m/s, {math.degrees(ground.max_tilt):.1f} deg)", values)
+        return Event(t_sub, "touchdown", f"vertical speed {vertical_speed:.3f} m/s, tilt {math.degrees(tilt):.1f} deg",
+                     values)
+
+    def _measure(self) -> None:
+        """Draw this step's sensor noise (fixed order: position, velocity, attitude, rates, accel)."""
+        x = self.x13
+        accel = self.specific_force()
+        noise = self.config.sensor_noise
+        if not noise.enabled:
+            self._measured, self._gyro, self._accel = x.copy(), x[10:13].copy(), accel
+            return
+        n = self._noise_rng.standard_normal(15)
+        measured = x.copy()
+        measured[0:3] += noise.position * n[0:3]
+        measured[3:6] += noise.velocity * n[3:6]
+        measured[QUATERNION] = quaternion_multiply(x[QUATERNION], quaternion_from_rotation_vector(noise.attitude * n[6:9]))
+        measured[10:13] += noise.rates * n[9:12]
+        self._measured = measured
+        self._gyro = measured[10:13].copy()
+        self._accel = accel + noise.accel * n[12:15]
