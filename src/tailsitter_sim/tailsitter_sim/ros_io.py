@@ -1,0 +1,337 @@
+"""Everything that touches rclpy message objects: conversions, QoS, events, node lifecycle.
+
+The one module that builds or reads ROS messages (docs/architecture.md). Conversions are
+float64 end to end, so ``x13 -> Odometry -> x13`` and every array round trip is exact, which
+is what makes a lockstep graph run bit-identical to the in-process runner.
+
+Conventions (DESIGN.md sections 3-4, docs/ros.md):
+
+- ``nav_msgs/Odometry``: header.frame_id ``map_ned``, child_frame_id ``base_link_frd``;
+  pose.position = (pn, pe, pd) in m; pose.orientation (x, y, z, w) = (e1, e2, e3, e0), the
+  attitude of ``base_link_frd`` in ``map_ned``; twist.linear = (u, v, w) m/s and
+  twist.angular = (p, q, r) rad/s, both in ``base_link_frd``.
+- ``sensor_msgs/JointState`` actuators: names ``delta_a delta_e delta_t delta_r``, positions in
+  rad / throttle 0..1, header.stamp = the stamp of the state the command answers.
+- ``std_msgs/Float64MultiArray``: row-major, one layout dimension per axis whose label is
+  ``axis=name1,name2,...`` (e.g. ``output=pn,pe,...`` x ``input=delta_a,...``).
+- Stamps are sim time in integer nanoseconds (``stamp_ns`` / ``to_stamp``).
+- ``std_msgs/String`` events carry one JSON object: ``{"kind", "node", "t", ...}``.
+"""
+from __future__ import annotations
+
+import array
+import json
+import os
+import signal
+import sys
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import rclpy
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Vector3Stamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
+
+from . import topics
+from .frames import INPUT_NAMES, STATE_NAMES
+
+NS_PER_S = 1_000_000_000
+GAIN_NAMES = ("kp", "ki", "kd")
+
+_RELIABILITY = {"reliable": ReliabilityPolicy.RELIABLE, "best_effort": ReliabilityPolicy.BEST_EFFORT}
+_DURABILITY = {"volatile": DurabilityPolicy.VOLATILE,
+               "transient_local": DurabilityPolicy.TRANSIENT_LOCAL}
+_HISTORY = {"keep_last": HistoryPolicy.KEEP_LAST, "keep_all": HistoryPolicy.KEEP_ALL}
+
+MESSAGE_TYPES = {
+    "rosgraph_msgs/msg/Clock": Clock,
+    "nav_msgs/msg/Odometry": Odometry,
+    "geometry_msgs/msg/Vector3Stamped": Vector3Stamped,
+    "sensor_msgs/msg/Imu": Imu,
+    "sensor_msgs/msg/JointState": JointState,
+    "std_msgs/msg/Float64MultiArray": Float64MultiArray,
+    "std_msgs/msg/String": String,
+}
+
+
+def qos_profile(qos: topics.Qos) -> QoSProfile:
+    """The rclpy QoS profile of a topic-table entry."""
+    return QoSProfile(reliability=_RELIABILITY[qos.reliability],
+                      durability=_DURABILITY[qos.durability],
+                      history=_HISTORY[qos.history], depth=qos.depth)
+
+
+def message_type(topic_name: str):
+    """The rclpy message class of a table topic."""
+    return MESSAGE_TYPES[topics.topic(topic_name).type]
+
+
+# --- time -------------------------------------------------------------------------------------
+
+def to_stamp(t_ns: int) -> Time:
+    sec, nanosec = divmod(int(t_ns), NS_PER_S)
+    return Time(sec=sec, nanosec=nanosec)
+
+
+def stamp_ns(stamp: Time) -> int:
+    return stamp.sec * NS_PER_S + stamp.nanosec
+
+
+def duration(seconds: float):
+    from rclpy.duration import Duration
+    return Duration(nanoseconds=int(seconds * NS_PER_S))
+
+
+def clock_message(t_ns: int) -> Clock:
+    return Clock(clock=to_stamp(t_ns))
+
+
+# --- state ------------------------------------------------------------------------------------
+
+def odometry_from_x13(x13: np.ndarray, t_ns: int) -> Odometry:
+    """x13 = [pn pe pd u v w e0 e1 e2 e3 p q r] -> Odometry stamped ``t_ns`` (exact)."""
+    x = [float(v) for v in x13]
+    msg = Odometry()
+    msg.header.stamp = to_stamp(t_ns)
+    msg.header.frame_id = topics.WORLD_FRAME
+    msg.child_frame_id = topics.BODY_FRAME
+    pose, twist = msg.pose.pose, msg.twist.twist
+    pose.position.x, pose.position.y, pose.position.z = x[0], x[1], x[2]
+    twist.linear.x, twist.linear.y, twist.linear.z = x[3], x[4], x[5]
+    q = pose.orientation
+    q.w, q.x, q.y, q.z = x[6], x[7], x[8], x[9]
+    twist.angular.x, twist.angular.y, twist.angular.z = x[10], x[11], x[12]
+    return msg
+
+
+def x13_from_odometry(msg: Odometry) -> np.ndarray:
+    """Inverse of :func:`odometry_from_x13` (exact)."""
+    p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    v, w = msg.twist.twist.linear, msg.twist.twist.angular
+    return np.array([p.x, p.y, p.z, v.x, v.y, v.z, q.w, q.x, q.y, q.z, w.x, w.y, w.z])
+
+
+def euler_message(euler: np.ndarray, t_ns: int) -> Vector3Stamped:
+    """(phi, theta, psi) in rad, ZYX, of ``base_link_frd`` in ``map_ned``."""
+    msg = Vector3Stamped()
+    msg.header.stamp = to_stamp(t_ns)
+    msg.header.frame_id = topics.WORLD_FRAME
+    msg.vector.x, msg.vector.y, msg.vector.z = (float(v) for v in euler)
+    return msg
+
+
+def imu_message(e: np.ndarray, rates: np.ndarray, specific_force: np.ndarray, t_ns: int) -> Imu:
+    """Attitude ``e`` (e0..e3), body rates (rad/s) and specific force (m/s^2), base_link_frd."""
+    msg = Imu()
+    msg.header.stamp = to_stamp(t_ns)
+    msg.header.frame_id = topics.BODY_FRAME
+    o = msg.orientation
+    o.w, o.x, o.y, o.z = (float(v) for v in e)
+    w, a = msg.angular_velocity, msg.linear_acceleration
+    w.x, w.y, w.z = (float(v) for v in rates)
+    a.x, a.y, a.z = (float(v) for v in specific_force)
+    return msg
+
+
+# --- actuators --------------------------------------------------------------------------------
+
+def actuators_message(command: np.ndarray, t_ns: int) -> JointState:
+    """delta = [delta_a delta_e delta_t delta_r] answering the state stamped ``t_ns``."""
+    msg = JointState()
+    msg.header.stamp = to_stamp(t_ns)
+    msg.name = list(INPUT_NAMES)
+    msg.position = array.array("d", np.asarray(command, dtype=np.float64).tobytes())
+    return msg
+
+
+def command_from_actuators(msg: JointState) -> np.ndarray:
+    """delta from a JointState, reordered by name; ValueError naming what is wrong.
+
+    Non-finite values are returned as they are: rejecting them (and saying so on the events
+    topic) is the receiving node's decision.
+    """
+    if len(msg.name) != len(INPUT_NAMES) or set(msg.name) != set(INPUT_NAMES):
+        raise ValueError(f"actuators: names {list(msg.name)} are not {list(INPUT_NAMES)}")
+    if len(msg.position) != len(msg.name):
+        raise ValueError(f"actuators: {len(msg.position)} positions for {len(msg.name)} names")
+    by_name = dict(zip(msg.name, msg.position))
+    return np.array([by_name[n] for n in INPUT_NAMES], dtype=np.float64)
+
+
+# --- arrays -----------------------------------------------------------------------------------
+
+def multiarray(values: np.ndarray, axes: Sequence[tuple[str, Sequence[str]]]) -> Float64MultiArray:
+    """Row-major Float64MultiArray with one labelled dimension ``axis=names`` per axis."""
+    values = np.ascontiguousarray(values, dtype=np.float64)
+    shape = tuple(len(names) for _, names in axes)
+    if values.shape != shape:
+        raise ValueError(f"array of shape {values.shape} does not match labelled axes {shape}")
+    msg = Float64MultiArray()
+    stride = int(np.prod(shape))
+    for axis, names in axes:
+        msg.layout.dim.append(MultiArrayDimension(label=f"{axis}={','.join(names)}",
+                                                  size=len(names), stride=stride))
+        stride //= len(names)
+    msg.data = array.array("d", values.tobytes())
+    return msg
+
+
+def array_from_multiarray(msg: Float64MultiArray) -> np.ndarray:
+    """Inverse of :func:`multiarray`: the values shaped by the layout dimensions."""
+    shape = tuple(d.size for d in msg.layout.dim)
+    return np.frombuffer(msg.data, dtype=np.float64).reshape(shape).copy()
+
+
+SENSITIVITY_AXES = (("output", STATE_NAMES), ("input", INPUT_NAMES))
+ERROR_AXES = (("output", STATE_NAMES),)
+GAIN_AXES = (("channel", INPUT_NAMES), ("gain", GAIN_NAMES))
+
+
+# --- events -----------------------------------------------------------------------------------
+
+def event_message(kind: str, node: str, t_ns: int | None, **detail) -> String:
+    """One JSON event: ``kind`` (ready, phase_start, phase_end, rejected_input, ...)."""
+    body = {"kind": kind, "node": node, "t": None if t_ns is None else t_ns / NS_PER_S, **detail}
+    return String(data=json.dumps(body, sort_keys=True))
+
+
+def parse_event(msg: String) -> dict:
+    return json.loads(msg.data)
+
+
+# --- node plumbing shared by the four nodes ---------------------------------------------------
+
+class GraphNode(Node):
+    """A tailsitter node: table endpoints, events, the ready handshake, a clean finish.
+
+    Subclasses create their endpoints through :meth:`publisher` / :meth:`subscription` (QoS
+    from the topic table), call :meth:`check_ready` from a timer until every endpoint has
+    matched the peers the table expects among the ``graph_nodes`` parameter, and complete
+    :attr:`finished` with an exit code to end the process.
+    """
+
+    def __init__(self, name: str, **kwargs) -> None:
+        super().__init__(name, automatically_declare_parameters_from_overrides=True, **kwargs)
+        self.graph_nodes = tuple(self.param("graph_nodes", list(topics.GRAPH_NODES)))
+        self.finished = Future()
+        self.ready = False
+        self._endpoints: dict[tuple[str, str], object] = {}
+        self._events = self.publisher(topics.EVENTS)
+        self._ready_timer = None
+
+    def param(self, name: str, default):
+        """Value of parameter ``name``: the params-file / ``-p`` override, else ``default``
+        (declared either way, so ``ros2 param list`` shows it)."""
+        if not self.has_parameter(name):
+            self.declare_parameter(name, default)
+        return self.get_parameter(name).value
+
+    def publisher(self, topic_name: str):
+        row = topics.topic(topic_name)
+        pub = self.create_publisher(message_type(topic_name), topic_name, qos_profile(row.qos))
+        self._endpoints[("pub", topic_name)] = pub
+        return pub
+
+    def subscription(self, topic_name: str, callback: Callable, *, raw: bool = False):
+        row = topics.topic(topic_name)
+        sub = self.create_subscription(message_type(topic_name), topic_name, callback,
+                                       qos_profile(row.qos), raw=raw)
+        self._endpoints[("sub", topic_name)] = sub
+        return sub
+
+    def event(self, kind: str, t_ns: int | None = None, **detail) -> None:
+        self._events.publish(event_message(kind, self.get_name(), t_ns, **detail))
+
+    def start_ready_check(self, period_s: float = 0.02) -> None:
+        """Poll matching on a wall-clock timer until :meth:`unmatched` is empty, then
+        publish a ``ready`` event and call :meth:`on_ready`."""
+        from rclpy.clock import Clock as RclClock, ClockType
+        self._ready_timer = self.create_timer(period_s, self._poll_ready,
+                                              clock=RclClock(clock_type=ClockType.STEADY_TIME))
+
+    def unmatched(self) -> list[str]:
+        """Endpoints that have matched fewer peers than the topic table expects."""
+        missing = []
+        for (kind, name), need in topics.expected_matches(self.get_name(), self.graph_nodes).items():
+            endpoint = self._endpoints.get((kind, name))
+            if endpoint is None:
+                continue
+            have = (endpoint.get_subscription_count() if kind == "pub"
+                    else endpoint.get_publisher_count())
+            if have < need:
+                missing.append(f"{kind} {name}: {have}/{need}")
+        return missing
+
+    def _poll_ready(self) -> None:
+        if self.unmatched():
+            return
+        self.destroy_timer(self._ready_timer)
+        self._ready_timer = None
+        self.ready = True
+        self.event("ready")
+        print(f"{self.get_name()}: ready", flush=True)
+        self.on_ready()
+
+    def on_ready(self) -> None:
+        """Called once every endpoint has matched; the default does nothing."""
+
+    def finish(self, executor) -> None:
+        """Called after spinning stops (signal or :attr:`finished`), with the executor still
+        usable for a last drain; release resources here."""
+
+    def end(self, code: int) -> None:
+        if not self.finished.done():
+            self.finished.set_result(code)
+
+
+def run(node_factory: Callable[[], GraphNode], args: list[str] | None = None) -> int:
+    """Init rclpy, spin ``node_factory()`` until it ends or SIGINT/SIGTERM, finish, exit code.
+
+    The executor is rclpy's ``EventsExecutor`` (about 1.8x the steps/s of the default one on
+    the bare ring); ``TAILSITTER_EXECUTOR=single`` selects ``SingleThreadedExecutor``.
+
+    rclpy's own signal handlers are disabled so that a signal only sets a flag: the node's
+    :meth:`GraphNode.finish` still runs with a live context (the recorder drains and closes
+    its bag) and the process exits without a traceback (code 0 on a signal).
+    """
+    rclpy.init(args=args if args is not None else sys.argv,
+               signal_handler_options=SignalHandlerOptions.NO)
+    stop = {"signal": None}
+
+    def on_signal(signum, _frame):
+        stop["signal"] = signum
+
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, on_signal)
+    node = None
+    try:
+        try:
+            node = node_factory()
+        except ValueError as exc:  # bad parameters: pydantic's message names the key
+            print(f"configuration error: {exc}", file=sys.stderr, flush=True)
+            return 2
+        if os.environ.get("TAILSITTER_EXECUTOR", "events") == "events":
+            from rclpy.experimental import EventsExecutor
+            executor = EventsExecutor()
+        else:
+            from rclpy.executors import SingleThreadedExecutor
+            executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while stop["signal"] is None and not node.finished.done():
+            executor.spin_until_future_complete(node.finished, timeout_sec=0.1)
+        code = node.finished.result() if node.finished.done() else 0
+        node.finish(executor)
+        executor.shutdown()
+        return code
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()

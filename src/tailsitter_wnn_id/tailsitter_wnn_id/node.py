@@ -1,0 +1,102 @@
+"""The ``wnn_id`` node: the online identifier between ``state/measured`` and the controller.
+
+``ros2 run tailsitter_wnn_id wnn_id --ros-args --params-file wnn_id.yaml``
+
+For each measured state y(k) it calls ``identifier.update(u_prev, y12(k))`` and publishes
+``wnn/estimate`` (y_hat(k) as Odometry, stamped t_k), ``wnn/sensitivity`` (12 x 4, rows =
+outputs, cols = inputs) and ``wnn/error`` (12). ``u_prev`` is u(k-1), the ``actuators``
+command stamped with the previous state's stamp; before the first command it is the
+phase's ``initial_command``.
+
+- Lockstep (default): state k waits until u(k-1) has arrived (states and commands come from
+  different publishers and may arrive in either order), so the pairing is exact.
+- ``realtime: true``: the latest valid command is used, as the plant holds it.
+
+Non-finite commands are rejected (a ``rejected_input`` event), never fed to the network.
+"""
+from __future__ import annotations
+
+import collections
+import sys
+from collections.abc import Callable
+from typing import Protocol
+
+import numpy as np
+
+from tailsitter_sim import ros_io, topics
+from tailsitter_sim.frames import state12_from_x13, x13_from_state12
+
+
+class IdentifierCore(Protocol):
+    initial_command: np.ndarray
+
+    def update(self, u_prev: np.ndarray, y12: np.ndarray):
+        """-> object with ``y_hat`` (12,), ``error`` (12,), ``sensitivity`` (12, 4)."""
+
+
+class WnnIdNode(ros_io.GraphNode):
+    def __init__(self, make_core: Callable[[ros_io.GraphNode], IdentifierCore]) -> None:
+        super().__init__(topics.WNN_ID)
+        self.core = make_core(self)
+        self.realtime = bool(self.param("realtime", False))
+        self._estimate = self.publisher(topics.WNN_ESTIMATE)
+        self._sensitivity = self.publisher(topics.WNN_SENSITIVITY)
+        self._error = self.publisher(topics.WNN_ERROR)
+        self.subscription(topics.STATE_MEASURED, self._on_state)
+        self.subscription(topics.ACTUATORS, self._on_actuators)
+        self._states: collections.deque = collections.deque()
+        self._commands: dict[int, np.ndarray] = {}
+        self._previous_stamp: int | None = None  # stamp of the last state answered
+        self._latest_command = np.array(self.core.initial_command, dtype=np.float64)
+        self.rejected_inputs = 0
+        self.start_ready_check()
+
+    def _on_actuators(self, msg) -> None:
+        stamp = ros_io.stamp_ns(msg.header.stamp)
+        try:
+            command = ros_io.command_from_actuators(msg)
+        except ValueError as exc:
+            return self._reject(stamp, str(exc))
+        if not np.all(np.isfinite(command)):
+            return self._reject(stamp, f"non-finite command {command.tolist()}")
+        self._latest_command = command
+        if not self.realtime:
+            self._commands.setdefault(stamp, command)
+            self._drain()
+
+    def _reject(self, stamp: int, why: str) -> None:
+        self.rejected_inputs += 1
+        self.event("rejected_input", stamp, topic=topics.ACTUATORS, reason=why,
+                   count=self.rejected_inputs)
+
+    def _on_state(self, msg) -> None:
+        self._states.append((ros_io.stamp_ns(msg.header.stamp), ros_io.x13_from_odometry(msg)))
+        self._drain()
+
+    def _drain(self) -> None:
+        """Answer every queued state whose u(k-1) is known."""
+        while self._states:
+            stamp, x13 = self._states[0]
+            if self.realtime or self._previous_stamp is None:
+                u_prev = self._latest_command
+            elif self._previous_stamp in self._commands:
+                u_prev = self._commands.pop(self._previous_stamp)
+            else:
+                return  # u(k-1) still in flight
+            self._states.popleft()
+            self._previous_stamp = stamp
+            self._answer(stamp, u_prev, x13)
+
+    def _answer(self, stamp: int, u_prev: np.ndarray, x13: np.ndarray) -> None:
+        out = self.core.update(u_prev, state12_from_x13(x13))
+        self._estimate.publish(ros_io.odometry_from_x13(x13_from_state12(out.y_hat), stamp))
+        self._sensitivity.publish(ros_io.multiarray(out.sensitivity, ros_io.SENSITIVITY_AXES))
+        self._error.publish(ros_io.multiarray(out.error, ros_io.ERROR_AXES))
+
+
+def main(args: list[str] | None = None) -> int:
+    return ros_io.run(lambda: WnnIdNode(identifier_core), args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,99 @@
+"""Message conversions (exact float64 round trips), the topic table and parameter flattening."""
+import math
+
+import numpy as np
+import pytest
+import yaml
+from pydantic import BaseModel
+
+from tailsitter_sim import topics
+from tailsitter_sim.ros_params import flatten, params_file_text, unflatten
+
+ros_io = pytest.importorskip("tailsitter_sim.ros_io")
+from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
+
+RNG = np.random.default_rng(5)
+
+
+def _through_cdr(msg):
+    return deserialize_message(serialize_message(msg), type(msg))
+
+
+def test_x13_odometry_round_trip_is_exact_through_cdr():
+    x13 = RNG.normal(size=13)
+    x13[6:10] /= np.linalg.norm(x13[6:10])
+    msg = _through_cdr(ros_io.odometry_from_x13(x13, 1_230_000_000))
+    assert msg.pose.pose.orientation.w == x13[6] and msg.pose.pose.orientation.x == x13[7]
+    assert msg.header.frame_id == topics.WORLD_FRAME and msg.child_frame_id == topics.BODY_FRAME
+    assert ros_io.stamp_ns(msg.header.stamp) == 1_230_000_000
+    assert np.array_equal(ros_io.x13_from_odometry(msg), x13)
+
+
+def test_arrays_keep_shape_labels_and_bits():
+    sensitivity = RNG.normal(size=(12, 4))
+    msg = _through_cdr(ros_io.multiarray(sensitivity, ros_io.SENSITIVITY_AXES))
+    assert msg.layout.dim[0].label.startswith("output=pn,pe,pd,")
+    assert msg.layout.dim[1].label == "input=delta_a,delta_e,delta_t,delta_r"
+    assert [d.stride for d in msg.layout.dim] == [48, 4]
+    assert np.array_equal(ros_io.array_from_multiarray(msg), sensitivity)
+    with pytest.raises(ValueError, match="does not match"):
+        ros_io.multiarray(np.zeros(3), ros_io.ERROR_AXES)
+
+
+def test_actuators_by_name_and_bad_names_named():
+    command = np.array([0.01, -0.02, 0.6, 1e-17])
+    msg = _through_cdr(ros_io.actuators_message(command, 10_000_000))
+    assert list(msg.name) == ["delta_a", "delta_e", "delta_t", "delta_r"]
+    assert np.array_equal(ros_io.command_from_actuators(msg), command)
+    msg.name = ["delta_e", "delta_a", "delta_t", "delta_r"]
+    assert np.array_equal(ros_io.command_from_actuators(msg), command[[1, 0, 2, 3]])
+    msg.name = ["a", "b", "c", "d"]
+    with pytest.raises(ValueError, match="names"):
+        ros_io.command_from_actuators(msg)
+    nan = ros_io.actuators_message([math.nan, 0, 0, 0], 0)
+    assert math.isnan(ros_io.command_from_actuators(nan)[0])
+
+
+def test_table_types_and_expected_matches():
+    for row in topics.TOPICS:
+        assert row.name == "/clock" or row.name.startswith("/tailsitter/")
+        ros_io.message_type(row.name)  # every type has a class
+    needs = topics.expected_matches(topics.AWPID, topics.GRAPH_NODES)
+    assert needs[("pub", topics.ACTUATORS)] == 3
+    assert needs[("sub", topics.WNN_SENSITIVITY)] == 1
+    ring = topics.expected_matches(topics.SIM, (topics.SIM, topics.WNN_ID, topics.AWPID))
+    assert ring[("pub", topics.STATE)] == 0 and ring[("pub", topics.STATE_MEASURED)] == 2
+    with pytest.raises(KeyError, match="not in the tailsitter topic table"):
+        topics.topic("/tailsitter/nope")
+
+
+class Gains(BaseModel):
+    kp: float
+    ki: float = 0.0
+
+
+class Channel(BaseModel):
+    gains: Gains
+    limits: tuple[float, float]
+    names: list[str] = ["a"]
+    waypoints: list[Gains] = []
+    note: str | None = None
+
+
+def test_flatten_unflatten_round_trip():
+    section = Channel(gains=Gains(kp=1, ki=2.5), limits=(-0.3, 0.3),
+                      waypoints=[Gains(kp=1.0), Gains(kp=2.0, ki=1.0)])
+    flat = flatten(section, "controller")
+    assert flat["controller.gains.kp"] == 1.0 and isinstance(flat["controller.gains.kp"], float)
+    assert flat["controller.limits"] == [-0.3, 0.3]
+    assert flat["controller.waypoints.1.ki"] == 1.0
+    assert "controller.note" not in flat
+    assert Channel.model_validate(unflatten(flat, "controller")) == section
+    text = params_file_text({"awpid": flat})
+    loaded = yaml.safe_load(text)["/awpid"]["ros__parameters"]
+    assert loaded["controller"]["gains"]["kp"] == 1.0
+
+
+def test_unflatten_names_a_gap_in_indices():
+    with pytest.raises(ValueError, match="indices"):
+        unflatten({"c.w.0.kp": 1.0, "c.w.2.kp": 1.0}, "c")
