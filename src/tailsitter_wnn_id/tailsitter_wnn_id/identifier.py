@@ -1,0 +1,156 @@
+"""What every online identifier shares: the output record, input screening, scaling, the guard.
+
+An identifier is updated once per step with ``u_prev`` = u(k-1) (the command applied over
+[t_{k-1}, t_k)) and ``y`` = y(k), the paper's 12-state vector ``pn pe pd u v w p q r phi theta
+psi`` (m, m/s, rad/s, rad). It returns its estimate y_hat(k) made *before* seeing y(k) (the
+a-priori estimate), the error of eq 24 and the sensitivity d y_hat / d u(k-1).
+"""
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import N_INPUTS, N_OUTPUTS, GuardConfig, ScalingConfig
+
+
+@dataclass(frozen=True)
+class IdentifierOutput:
+    """One update's result, in physical units.
+
+    y_hat: (12,) estimate of y(k); error: (12,) y(k) - y_hat(k) (eq 24);
+    sensitivity: (12, 4), entry [i, q] = d y_hat_i / d u_q (unit of state i per rad or per
+    throttle unit).
+    """
+
+    y_hat: np.ndarray
+    error: np.ndarray
+    sensitivity: np.ndarray
+
+
+def _checked_vector(value, size: int, name: str) -> np.ndarray:
+    array = np.asarray(value, dtype=float)
+    if array.shape != (size,):
+        raise ValueError(f"{name}: expected shape ({size},), got {array.shape}")
+    return array
+
+
+class OnlineIdentifier(ABC):
+    """Base class: screens inputs, normalises around the operating point, runs the guard.
+
+    Subclasses keep all their adaptive parameters in one flat array ``self.theta`` (so the
+    guard can check, snapshot and restore them in one operation), the output each parameter
+    belongs to in ``self._owner`` (-1: shared by all outputs), and implement the hooks below;
+    they work in normalised units only.
+    """
+
+    name: str = "identifier"
+
+    def __init__(self, scaling: ScalingConfig, guard: GuardConfig):
+        self._y_scale = np.asarray(scaling.output_scale, dtype=float)
+        self._u_scale = np.asarray(scaling.input_scale, dtype=float)
+        self._sensitivity_scale = self._y_scale[:, None] / self._u_scale[None, :]
+        self._guard = guard
+        # |x_j| <= bound for every j whenever x @ x <= bound^2: a one-operation fast test
+        self._max_output_sq = guard.max_output**2
+        self._max_param_sq = guard.max_param**2
+        self.theta = np.empty(0)
+        self.reset()
+
+    # ----- public interface -------------------------------------------------------------
+    def reset(self) -> None:
+        """Forget everything learnt: fresh parameters, operating point and counters."""
+        self.updates = 0
+        self.guard_trips = 0
+        self.rejected_inputs = 0
+        self._u0: np.ndarray | None = None
+        self._y0: np.ndarray | None = None
+        self._last_u: np.ndarray | None = None
+        self._last_y: np.ndarray | None = None
+        self._reset_model()
+        self._good_theta = self.theta.copy()
+
+    @property
+    def counters(self) -> dict[str, int]:
+        """updates, divergence-guard trips and rejected (non-finite) inputs since reset."""
+        return {"updates": self.updates, "guard_trips": self.guard_trips, "rejected_inputs": self.rejected_inputs}
+
+    def update(self, u_prev, y) -> IdentifierOutput:
+        """One online step with u(k-1) (4,) and y(k) (12,); returns the a-priori estimate."""
+        u = self._screen(_checked_vector(u_prev, N_INPUTS, "u_prev"), "_last_u")
+        y = self._screen(_checked_vector(y, N_OUTPUTS, "y"), "_last_y")
+        if u is None or y is None:  # nothing finite seen yet: nothing can be learnt or estimated
+            zeros = np.zeros(N_OUTPUTS)
+            return IdentifierOutput(zeros, zeros.copy(), np.zeros((N_OUTPUTS, N_INPUTS)))
+        if self._u0 is None:
+            self._u0, self._y0 = u.copy(), y.copy()
+            self._start((u - self._u0) / self._u_scale, (y - self._y0) / self._y_scale)
+        u_n = (u - self._u0) / self._u_scale
+        y_n = (y - self._y0) / self._y_scale
+        y_hat_n, sens_n = self._predict(u_n)
+        if not y_hat_n @ y_hat_n <= self._max_output_sq:  # fast test; NaN compares False
+            bad = np.flatnonzero(~(np.abs(y_hat_n) <= self._guard.max_output))
+            if bad.size:
+                self._trip(bad)
+                y_hat_n, sens_n = self._predict(u_n)
+        self._learn(y_n - y_hat_n)
+        self._advance(u_n, y_n, y_hat_n)
+        self.updates += 1
+        if not self.theta @ self.theta <= self._max_param_sq:
+            owners = self._owner[~(np.abs(self.theta) <= self._guard.max_param)]
+            if owners.size:
+                self._trip(np.arange(N_OUTPUTS) if (owners < 0).any() else np.unique(owners))
+        elif self.updates % self._guard.snapshot_interval == 0:
+            self._good_theta[:] = self.theta
+        y_hat = self._y0 + self._y_scale * y_hat_n
+        sensitivity = sens_n * self._sensitivity_scale
+        return IdentifierOutput(y_hat, y - y_hat, sensitivity)
+
+    # ----- guard and screening ------------------------------------------------------------
+    def _screen(self, value: np.ndarray, last_attr: str) -> np.ndarray | None:
+        """Replace non-finite entries by the last finite value of that entry (and count)."""
+        if not math.isfinite(value @ value):  # fast test; the element test below decides
+            finite = np.isfinite(value)
+            if not finite.all():
+                self.rejected_inputs += 1
+                last = getattr(self, last_attr)
+                if last is None:
+                    return None
+                value = np.where(finite, value, last)
+        setattr(self, last_attr, value)
+        return value
+
+    def _trip(self, outputs: np.ndarray) -> None:
+        """Divergence guard: restore the last good parameters of ``outputs`` (and the shared
+        ones), count it, and restart those outputs' recursion from the measured outputs."""
+        self.guard_trips += 1
+        mask = np.isin(self._owner, outputs) | (self._owner < 0)
+        self.theta[mask] = self._good_theta[mask]
+        self._restart_recursion(outputs)
+
+    # ----- model hooks (normalised units) -----------------------------------------------------
+    @abstractmethod
+    def _reset_model(self) -> None:
+        """Fresh parameters in ``self.theta`` (from the seed) and empty histories."""
+
+    @abstractmethod
+    def _start(self, u_n: np.ndarray, y_n: np.ndarray) -> None:
+        """Fill the histories with the first (normalised) sample."""
+
+    @abstractmethod
+    def _predict(self, u_n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """A-priori estimate y_hat_n(k) (12,) and sensitivity d y_hat_n / d u_n (12, 4)."""
+
+    @abstractmethod
+    def _learn(self, error_n: np.ndarray) -> None:
+        """Adapt ``self.theta`` with the error of the last ``_predict``."""
+
+    @abstractmethod
+    def _advance(self, u_n: np.ndarray, y_n: np.ndarray, y_hat_n: np.ndarray) -> None:
+        """Shift the histories by one step."""
+
+    @abstractmethod
+    def _restart_recursion(self, outputs: np.ndarray) -> None:
+        """After a guard trip: past estimates of ``outputs`` become the last measured outputs."""
