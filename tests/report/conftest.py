@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from bagfactory import Recorded, header, msg, qos, write_bag
+from bagfactory import Recorded, SyntheticRun, msg, odometry, qos, write_bag, write_run
 
 
 @pytest.fixture
@@ -20,19 +20,8 @@ def short_bag(tmp_path: Path) -> tuple[Path, list[Recorded]]:
     recorded: list[Recorded] = []
     for k in range(40):
         t = t0 + k * 50_000_000
-        recorded.append(Recorded("/tailsitter/state", t, msg(
-            "nav_msgs/msg/Odometry", header=header(t), child_frame_id="base_link_frd",
-            pose=msg("geometry_msgs/msg/PoseWithCovariance", pose=msg(
-                "geometry_msgs/msg/Pose",
-                position=msg("geometry_msgs/msg/Point", x=0.1 * k, y=0.0, z=-1.0),
-                orientation=msg("geometry_msgs/msg/Quaternion", x=0.0, y=0.0, z=0.0, w=1.0)),
-                covariance=np.zeros(36)),
-            twist=msg("geometry_msgs/msg/TwistWithCovariance", twist=msg(
-                "geometry_msgs/msg/Twist",
-                linear=msg("geometry_msgs/msg/Vector3", x=2.0, y=0.0, z=0.0),
-                angular=msg("geometry_msgs/msg/Vector3", x=0.0, y=0.0, z=0.0)),
-                covariance=np.zeros(36)),
-        )))
+        x13 = [0.1 * k, 0.0, -1.0, 2.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+        recorded.append(Recorded("/tailsitter/state", t, odometry(t, x13)))
         if k % 4 == 0:
             recorded.append(Recorded("/tailsitter/awpid/gains", t + 1, msg(
                 "std_msgs/msg/Float64MultiArray",
@@ -42,3 +31,9 @@ def short_bag(tmp_path: Path) -> tuple[Path, list[Recorded]]:
     recorded.append(Recorded("/tailsitter/events", t0 + 2, msg("std_msgs/msg/String", data="phase_start")))
     recorded.append(Recorded("/tailsitter/events", t0 + 1_900_000_000, msg("std_msgs/msg/String", data="phase_end")))
     return write_bag(tmp_path / "short_run", topics, recorded), recorded
+
+
+@pytest.fixture
+def synthetic_run(tmp_path: Path) -> SyntheticRun:
+    """2 s of a cruise-like run on every project topic (see bagfactory.write_run)."""
+    return write_run(tmp_path / "synthetic_run")

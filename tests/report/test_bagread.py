@@ -1,0 +1,66 @@
+"""bagread: a recording comes back as the arrays that were recorded, stamped on the sim clock."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from bagfactory import Recorded, msg, odometry, qos, write_bag
+
+from tailsitter_bringup.bagread import BagError, flight_record, read_run
+from tailsitter_sim.frames import INPUT_NAMES, X13_NAMES, x13_from_state12
+
+
+def test_run_arrays_round_trip(synthetic_run):
+    run = read_run(synthetic_run.path, progress=False)
+    expected_ns = np.round(synthetic_run.t * 1e9).astype(np.int64)
+    assert np.array_equal(run.state.t_ns, expected_ns)
+    assert run.state.labels == X13_NAMES
+    x13 = np.array([x13_from_state12(y) for y in synthetic_run.y12])
+    assert np.array_equal(run.state.values, x13), "float64 end to end: exact"
+    assert run.actuators.labels == INPUT_NAMES
+    assert np.array_equal(run.actuators.values, synthetic_run.delta)
+    # gains are unstamped: they take the stamps of the references published with them
+    assert np.array_equal(run.gains.t_ns, run.reference.t_ns)
+    assert run.gains.labels[:3] == ("delta_a.kp", "delta_a.ki", "delta_a.kd")
+    assert np.array_equal(run.gains.values, synthetic_run.gains.reshape(len(expected_ns), 12))
+    assert [(e.t, e.kind) for e in run.events] == list(synthetic_run.events)
+
+
+def test_wnn_estimate_keeps_angles_outside_the_principal_range(synthetic_run):
+    """y_hat = y - e from wnn/error: the network's unwrapped yaw survives (the quaternion of
+    wnn/estimate would fold it back into (-pi, pi])."""
+    run = read_run(synthetic_run.path, progress=False)
+    y_hat = run.wnn_y12()
+    assert np.max(y_hat.values[:, 11]) > np.pi
+    np.testing.assert_allclose(y_hat.values, synthetic_run.estimate, rtol=0, atol=1e-12)
+    folded = run.y12("estimate")
+    assert np.max(np.abs(folded.values[:, 11] - synthetic_run.estimate[:, 11])) > 6.0
+
+
+def test_flight_record_matches_the_recorded_arrays(synthetic_run):
+    rec = flight_record(read_run(synthetic_run.path, progress=False))
+    assert rec.steps == len(synthetic_run.t)
+    assert np.array_equal(rec.t, synthetic_run.t), "ns / 1e9 equals k / rate_hz exactly"
+    assert np.array_equal(rec.commands, synthetic_run.delta)
+    assert np.array_equal(rec.gains, synthetic_run.gains)
+    np.testing.assert_allclose(rec.estimates["wnn"], synthetic_run.estimate, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(rec.Va, np.linalg.norm(rec.x_true[:, 3:6], axis=1))
+
+
+def test_bag_without_state_is_rejected(tmp_path):
+    bag = write_bag(tmp_path / "no_state", {"/chatter": ("std_msgs/msg/String", qos())},
+                    [Recorded("/chatter", 1, msg("std_msgs/msg/String", data="hi"))])
+    with pytest.raises(BagError, match="no /tailsitter/state"):
+        read_run(bag, progress=False)
+
+
+def test_state_without_commands_has_no_flight_record(tmp_path):
+    x = [0.0] * 6 + [1.0, 0.0, 0.0, 0.0] + [0.0] * 3
+    bag = write_bag(tmp_path / "state_only", {"/tailsitter/state": ("nav_msgs/msg/Odometry", qos())},
+                    [Recorded("/tailsitter/state", 5, odometry(5, x))])
+    with pytest.raises(BagError, match="actuators"):
+        flight_record(read_run(bag, progress=False))
+
+
+def test_missing_run_dir_is_named(tmp_path):
+    with pytest.raises(BagError, match="no such run folder"):
+        read_run(tmp_path / "nothing_here", progress=False)
