@@ -1,0 +1,254 @@
+"""The paper-style report of one run, from its run folder alone (no re-run).
+
+    python -m tailsitter_bringup.report RUN_DIR [--out DIR] [--no-progress]
+
+Reads the bag (``bagread``), recomputes verdict, criteria and RMS tables from it with
+``metrics.compute_metrics`` (the pure function the runs use to write ``metrics.json``) and the
+criteria of the run's resolved configuration, writes the figures (``figures``) and a
+``report.md`` with the verdict, the criteria table, the RMS tables beside the paper's Table 7,
+the events and the figures. When the folder has a ``metrics.json`` the report compares every
+RMS value with it and says which differ.
+
+Exit codes: 0 report written, 2 bad input (missing or corrupt bag, missing or invalid
+resolved configuration or metrics.json), with a message naming it.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from tailsitter_bringup.bagread import BagError, RunData, flight_record, read_run
+from tailsitter_bringup.config import PhaseConfig, PhaseConfigError, load_phase
+from tailsitter_bringup.figures import UNITS, Figure, all_figures
+from tailsitter_bringup.metrics import compute_metrics
+from tailsitter_sim.frames import INPUT_NAMES, STATE_NAMES
+
+METRICS_FILE = "metrics.json"
+REPORT_FILE = "report.md"
+#: Two RMS values agree when they differ by less than this, relative (float round-off only).
+RMS_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class PaperRMS:
+    """One row of the paper's Table 7: the phase and figure it came from, its variable name,
+    the metrics table and key it compares with, and the printed RMS."""
+
+    phase: str
+    figure: int
+    variable: str
+    table: str  # "tracking_rms" or "identification_rms"
+    key: str
+    rms: float
+
+
+# Paper Table 7 ("RMS Error for Figures 8, 9, 15, and 16"): Figure 8 is the online
+# identification of the attitude, 9 the take-off position, 15 the cruise attitude, 16 the
+# landing position. X/Y/Z are read as pn/pe/pd; the paper gives no units (rad and m assumed).
+PAPER_TABLE7 = (
+    PaperRMS("identification", 8, "Roll", "identification_rms", "phi", 0.226),
+    PaperRMS("identification", 8, "Pitch", "identification_rms", "theta", 0.103),
+    PaperRMS("identification", 8, "Yaw", "identification_rms", "psi", 0.083),
+    PaperRMS("takeoff", 9, "X", "tracking_rms", "pn", 0.483),
+    PaperRMS("takeoff", 9, "Y", "tracking_rms", "pe", 0.505),
+    PaperRMS("takeoff", 9, "Z", "tracking_rms", "pd", 0.314),
+    PaperRMS("cruise", 15, "Roll", "tracking_rms", "phi", 0.050),
+    PaperRMS("cruise", 15, "Pitch", "tracking_rms", "theta", 0.041),
+    PaperRMS("cruise", 15, "Yaw", "tracking_rms", "psi", 0.043),
+    PaperRMS("landing", 16, "X", "tracking_rms", "pn", 0.633),
+    PaperRMS("landing", 16, "Y", "tracking_rms", "pe", 0.618),
+    PaperRMS("landing", 16, "Z", "tracking_rms", "pd", 0.622),
+)
+
+
+class ReportError(Exception):
+    """The run folder lacks something the report needs; the message names it."""
+
+
+@dataclass(frozen=True)
+class Report:
+    """A written report: its markdown file, the figures, the metrics recomputed from the bag,
+    the run's own metrics.json (None if absent) and the RMS entries that differ from it."""
+
+    path: Path
+    figures: list[Figure]
+    metrics: dict
+    recorded: dict | None
+    mismatches: list[str]
+
+
+def resolved_config_path(run_dir: Path) -> Path:
+    """The run's resolved configuration: the one YAML file in the folder beside metadata.yaml."""
+    candidates = sorted(p for p in run_dir.glob("*.yaml") if p.name != "metadata.yaml")
+    if len(candidates) != 1:
+        found = ", ".join(p.name for p in candidates) or "none"
+        raise ReportError(f"{run_dir}: expected one resolved configuration *.yaml beside "
+                          f"metadata.yaml, found {found}")
+    return candidates[0]
+
+
+def load_recorded_metrics(run_dir: Path) -> dict | None:
+    path = run_dir / METRICS_FILE
+    if not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text())
+    except ValueError as exc:
+        raise ReportError(f"{path}: not valid JSON: {exc}") from None
+    if not isinstance(data, dict):
+        raise ReportError(f"{path}: the top level must be an object")
+    return data
+
+
+def actuator_limits(config: PhaseConfig) -> dict[str, tuple[float, float]]:
+    """Actuator bounds per input name from the controller's channels (none without controller)."""
+    if config.controller is None:
+        return {}
+    return {name: tuple(ch.limits) for name, ch in zip(INPUT_NAMES, config.controller.channels.ordered())}
+
+
+def _same_rms(a: float | None, b: float | None) -> bool:
+    """Equal up to round-off; NaN and null (metrics.json's NaN) count as equal to each other."""
+    a_missing, b_missing = (v is None or not math.isfinite(v) for v in (a, b))
+    if a_missing or b_missing:
+        return a_missing == b_missing
+    return math.isclose(a, b, rel_tol=RMS_RTOL, abs_tol=1e-15)
+
+
+def rms_mismatches(computed: dict, recorded: dict) -> list[str]:
+    """``table.key`` of every RMS in ``recorded`` whose recomputed value differs or is missing
+    (identifiers the bag does not carry are skipped: only the recorded one can be recomputed)."""
+    pairs = [("tracking_rms", computed.get("tracking_rms") or {}, recorded.get("tracking_rms") or {})]
+    for name, values in (computed.get("identification_rms") or {}).items():
+        pairs.append((f"identification_rms.{name}", values,
+                      (recorded.get("identification_rms") or {}).get(name) or {}))
+    return [f"{table}.{key}" for table, ours, theirs in pairs for key, value in theirs.items()
+            if key not in ours or not _same_rms(ours[key], value)]
+
+
+def _fmt(value, digits: int = 4) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "**no**"
+    return f"{value:.{digits}g}" if isinstance(value, float) else str(value)
+
+
+def _table(header: Sequence[str], rows: Sequence[Sequence]) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(_fmt(c) for c in row) + " |" for row in rows]
+    return lines + [""]
+
+
+def _paper(phase: str, table: str, key: str) -> PaperRMS | None:
+    return next((p for p in PAPER_TABLE7 if (p.phase, p.table, p.key) == (phase, table, key)), None)
+
+
+def render_markdown(run: RunData, metrics: dict, recorded: dict | None, mismatches: list[str],
+                    figures: list[Figure], out_dir: Path) -> str:
+    phase = metrics["phase"]
+    source = recorded or metrics
+    lines = [f"# Run report: {phase}", "",
+             f"Recording `{run.source}` ({sum(run.message_counts.values())} messages on "
+             f"{len(run.message_counts)} topics); backend `{source.get('backend', '-')}`, seed "
+             f"{source.get('seed', '-')}, {metrics['steps']} steps, {_fmt(metrics['sim_time_s'])} s "
+             f"sim time, {_fmt(source.get('wall_time_s'))} s wall time.", "",
+             f"**Verdict: {metrics['verdict']}** (recomputed from the recording)."]
+    if recorded is not None and recorded.get("verdict") != metrics["verdict"]:
+        lines.append(f"The run's {METRICS_FILE} says **{recorded.get('verdict')}**.")
+    lines += ["", "## Criteria", ""]
+    lines += _table(["criterion", "value", "threshold", "unit", "passed"],
+                    [(c["name"], c["value"], c["threshold"], c["unit"], c["passed"])
+                     for c in metrics["criteria"]])
+    lines += ["## RMS errors beside the paper's Table 7", ""]
+    if recorded is None:
+        lines += [f"No {METRICS_FILE} in the run folder: nothing to compare with.", ""]
+    elif mismatches:
+        lines += [f"**Differs from {METRICS_FILE}:** {', '.join(mismatches)}.", ""]
+    else:
+        lines += [f"Every RMS value recomputed from the bag equals the run's {METRICS_FILE} "
+                  f"(relative tolerance {RMS_RTOL:g}).", ""]
+    tracking = metrics.get("tracking_rms") or {}
+    if tracking:
+        lines += ["Tracking, reference minus output (attitude: body-axis quaternion error):", ""]
+        rows = []
+        for key, value in tracking.items():
+            paper = _paper(phase, "tracking_rms", key)
+            rows.append((key, UNITS.get(key, "-"), value,
+                         f"{paper.rms:.3f} (Fig. {paper.figure} {paper.variable})" if paper else "-"))
+        lines += _table(["variable", "unit", "this run", "paper Table 7"], rows)
+    identification = metrics.get("identification_rms") or {}
+    others = {k: v for k, v in ((recorded or {}).get("identification_rms") or {}).items()
+              if k not in identification}
+    if identification or others:
+        names = [*identification, *others]
+        lines += ["Identification, y - y_hat per output after the warm-up"
+                  + (f" ({', '.join(others)}: from {METRICS_FILE}, not recorded in the bag)" if others else "")
+                  + ":", ""]
+        rows = []
+        for key in STATE_NAMES:
+            paper = _paper(phase, "identification_rms", key)
+            rows.append((key, UNITS[key], *[{**identification, **others}[n].get(key) for n in names],
+                         f"{paper.rms:.3f} (Fig. {paper.figure} {paper.variable})" if paper else "-"))
+        lines += _table(["output", "unit", *names, "paper Table 7"], rows)
+    lines += ["Paper Table 7 values were digitised by the paper's authors from their plots (no "
+              "units given; read as m and rad). Only the rows with an entry compare like with "
+              "like for this phase.", "", "## Events", ""]
+    lines += (_table(["t [s]", "kind", "message"], [(e.t, e.kind, f"`{e.text}`") for e in run.events])
+              if run.events else ["No events recorded.", ""])
+    lines += ["## Figures", ""]
+    for fig in figures:
+        lines += [f"![{fig.caption}]({fig.path.relative_to(out_dir).as_posix()})", "", f"*{fig.caption}.*", ""]
+    return "\n".join(lines)
+
+
+def make_report(run_dir: str | Path, out_dir: str | Path | None = None,
+                progress: bool | None = None) -> Report:
+    """Write ``report.md`` and the figures for ``run_dir`` into ``out_dir`` (default: the run
+    folder's ``report/``). Raises BagError / ReportError naming the bad input."""
+    run_dir = Path(run_dir)
+    out = Path(out_dir) if out_dir is not None else run_dir / "report"
+    run = read_run(run_dir, progress=progress)
+    try:
+        config = load_phase(resolved_config_path(run_dir))
+    except PhaseConfigError as exc:
+        raise ReportError(f"{run_dir}: resolved configuration: {exc}") from None
+    recorded = load_recorded_metrics(run_dir)
+    rec = flight_record(run, identifier=config.identifiers.drive)
+    metrics = compute_metrics(rec, config.criteria, config.phase,
+                              backend=(recorded or {}).get("backend", "unknown"),
+                              seed=(recorded or {}).get("seed"),
+                              wall_time_s=(recorded or {}).get("wall_time_s", float("nan")))
+    mismatches = rms_mismatches(metrics, recorded) if recorded is not None else []
+    figures = all_figures(run, out, actuator_limits(config))
+    path = out / REPORT_FILE
+    path.write_text(render_markdown(run, metrics, recorded, mismatches, figures, out) + "\n")
+    return Report(path, figures, metrics, recorded, mismatches)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m tailsitter_bringup.report",
+                                     description="Figures and report.md of a recorded run.")
+    parser.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="run folder (bag + config)")
+    parser.add_argument("--out", type=Path, default=None, metavar="DIR",
+                        help="output folder (default RUN_DIR/report)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    args = parser.parse_args(argv)
+    try:
+        report = make_report(args.run_dir, args.out, progress=False if args.no_progress else None)
+    except (BagError, ReportError) as exc:
+        print(f"report: {exc}", file=sys.stderr)
+        return 2
+    print(f"report: wrote {report.path} ({len(report.figures)} figures); verdict "
+          f"{report.metrics['verdict']}" + (f"; differs from {METRICS_FILE}: {', '.join(report.mismatches)}"
+                                            if report.mismatches else ""))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
