@@ -31,4 +31,9 @@ def make_identifier(name: str, config=None, seed: int = 0) -> OnlineIdentifier:
     return identifier
 
 
-WNN_SP_DEFAULTS = {"wavelet_argument": "regressor", "feedback": "measured", "a_init": (0.5, 2.0), "b_init": (-1.0, 1.0)}
+# The improved variant (docs/wnn.md): wavelets of the normalised measured output, series-parallel
+# feedback, normalised LMS (the paper's "bounded updates" remedy) with the rates that suit it.
+WNN_SP_DEFAULTS = {
+    "wavelet_argument": "regressor", "feedback": "measured", "a_init": (0.5, 2.0), "b_init": (-1.0, 1.0),
+    "mu_w": 1.0, "mu_c": 1.0, "mu_d": 1.0, "mu_a": 0.01, "mu_b": 0.01, "remedies": {"normalized": True},
+}

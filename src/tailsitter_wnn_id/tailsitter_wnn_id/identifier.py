@@ -12,6 +12,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
+from tailsitter_sim.frames import as_vector
 
 from .config import N_INPUTS, N_OUTPUTS, GuardConfig, ScalingConfig
 
@@ -28,13 +29,6 @@ class IdentifierOutput:
     y_hat: np.ndarray
     error: np.ndarray
     sensitivity: np.ndarray
-
-
-def _checked_vector(value, size: int, name: str) -> np.ndarray:
-    array = np.asarray(value, dtype=float)
-    if array.shape != (size,):
-        raise ValueError(f"{name}: expected shape ({size},), got {array.shape}")
-    return array
 
 
 class OnlineIdentifier(ABC):
@@ -79,8 +73,8 @@ class OnlineIdentifier(ABC):
 
     def update(self, u_prev, y) -> IdentifierOutput:
         """One online step with u(k-1) (4,) and y(k) (12,); returns the a-priori estimate."""
-        u = self._screen(_checked_vector(u_prev, N_INPUTS, "u_prev"), "_last_u")
-        y = self._screen(_checked_vector(y, N_OUTPUTS, "y"), "_last_y")
+        u = self._screen(as_vector(u_prev, N_INPUTS, "u_prev"), "_last_u")
+        y = self._screen(as_vector(y, N_OUTPUTS, "y"), "_last_y")
         if u is None or y is None:  # nothing finite seen yet: nothing can be learnt or estimated
             zeros = np.zeros(N_OUTPUTS)
             return IdentifierOutput(zeros, zeros.copy(), np.zeros((N_OUTPUTS, N_INPUTS)))

@@ -1,0 +1,70 @@
+"""Identification quality: per-state RMS of y - y_hat after a warm-up, and the printed table.
+
+``IdentificationLog`` collects (t, y, y_hat per identifier) online; ``rms_after_warmup`` is
+the one definition of the metric that the module command and bringup's ``identification``
+phase (``metrics.json`` key ``identification_rms``) both use.
+"""
+from __future__ import annotations
+
+import numpy as np
+from tailsitter_sim.frames import STATE_NAMES
+
+from .identifier import IdentifierOutput
+
+# Paper Table 7, row "Figure 8" (online identification of the attitude), taken as rad
+PAPER_TABLE7_FIGURE8 = {"phi": 0.226, "theta": 0.103, "psi": 0.083}
+
+
+def rms_after_warmup(t, y, y_hat, warmup_s: float) -> dict[str, float]:
+    """RMS over the samples with t >= warmup_s (s) of y - y_hat, per state of y12.
+
+    t: (K,) s; y, y_hat: (K, 12) in the paper's order and units. ValueError if no sample is
+    left after the warm-up.
+    """
+    t, y, y_hat = np.asarray(t, float), np.asarray(y, float), np.asarray(y_hat, float)
+    if y.shape != y_hat.shape or y.shape != (t.size, len(STATE_NAMES)):
+        raise ValueError(f"t {t.shape}, y {y.shape}, y_hat {y_hat.shape}: need (K,), (K, 12), (K, 12)")
+    keep = t >= warmup_s
+    if not keep.any():
+        raise ValueError(f"warmup_s = {warmup_s} s leaves no sample (last t = {t.max() if t.size else None} s)")
+    rms = np.sqrt(np.mean((y[keep] - y_hat[keep]) ** 2, axis=0))
+    return {name: float(value) for name, value in zip(STATE_NAMES, rms)}
+
+
+class IdentificationLog:
+    """Time, measured outputs and every identifier's estimate, appended once per step."""
+
+    def __init__(self, names):
+        self.names = list(names)
+        self.t: list[float] = []
+        self.y: list[np.ndarray] = []
+        self.y_hat: dict[str, list[np.ndarray]] = {name: [] for name in self.names}
+
+    def append(self, t: float, y: np.ndarray, outputs: dict[str, IdentifierOutput]) -> None:
+        self.t.append(float(t))
+        self.y.append(np.array(y, dtype=float))
+        for name in self.names:
+            self.y_hat[name].append(outputs[name].y_hat)
+
+    def rms(self, warmup_s: float) -> dict[str, dict[str, float]]:
+        """{identifier: {state: RMS}}, the ``identification_rms`` of metrics.json."""
+        return {name: rms_after_warmup(self.t, self.y, self.y_hat[name], warmup_s) for name in self.names}
+
+    def hold_rms(self, warmup_s: float) -> dict[str, float]:
+        """RMS of y - y(0): what an estimate frozen at the first sample would score (context)."""
+        y = np.asarray(self.y)
+        return rms_after_warmup(self.t, y, np.broadcast_to(y[0], y.shape), warmup_s)
+
+
+def format_table(rms: dict[str, dict[str, float]], context: dict[str, dict[str, float]] | None = None) -> str:
+    """Fixed-width table: one row per identifier (then context rows), one column per state,
+    and the paper's Table 7 "Figure 8" row under phi, theta, psi."""
+    rows = dict(rms)
+    rows.update(context or {})
+    width = max(len(name) for name in [*rows, "paper Table 7 (Fig. 8)"]) + 2
+    lines = ["".ljust(width) + "".join(f"{s:>9}" for s in STATE_NAMES)]
+    for name, values in rows.items():
+        lines.append(name.ljust(width) + "".join(f"{values[s]:9.4f}" for s in STATE_NAMES))
+    paper = "".join(f"{PAPER_TABLE7_FIGURE8[s]:9.3f}" if s in PAPER_TABLE7_FIGURE8 else f"{'':>9}" for s in STATE_NAMES)
+    lines.append("paper Table 7 (Fig. 8)".ljust(width) + paper)
+    return "\n".join(lines)

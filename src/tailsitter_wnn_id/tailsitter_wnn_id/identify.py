@@ -1,0 +1,110 @@
+"""Open-loop identification flight: ``python -m tailsitter_wnn_id.identify [--seed N] [--duration S]``.
+
+Flies the vehicle open loop from wings-level cruise trim with the seeded excitation on all
+four inputs, using tailsitter_sim's Simulator, and runs every configured identifier online
+in the step order of docs/architecture.md:
+
+    y(k) = state12(sim.measured_x13()) -> identifier.update(u(k-1), y(k)) for each identifier
+    -> u(k) = excitation_command(t_k) -> sim.step(u(k)) -> u(k-1) := the command the sim holds
+
+(the sim's held command is the clipped one actually applied). Prints the per-state RMS of
+y - y_hat after the warm-up, with the paper's Table 7 "Figure 8" row beside it.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import yaml
+from pydantic import Field, ValidationError, field_validator
+from tailsitter_sim.frames import state12_from_x13
+from tailsitter_sim.simulator import SimConfig, Simulator
+from tailsitter_sim.trim import trim_level
+
+from .config import _Strict
+from .evaluation import IdentificationLog, format_table
+from .excitation import ExcitationConfig, excitation_command
+from .factory import CONFIG_MODELS, make_identifier
+
+DEFAULT_CONFIG = Path(__file__).with_name("identification.yaml")
+
+
+class IdentificationRun(_Strict):
+    """The identification flight (``identification.yaml``)."""
+
+    vehicle: str = Field("vbat", description="shipped vehicle name or YAML path")
+    airspeed_mps: float = Field(7.2, gt=0.0, description="m/s, cruise trim airspeed")
+    altitude_m: float = Field(30.0, gt=0.0, description="m, h = -pd at the start")
+    duration_s: float = Field(12.0, gt=0.0, description="s, flight time")
+    warmup_s: float = Field(2.0, ge=0.0, description="s, samples before this are left out of the RMS")
+    rate_hz: float = Field(100.0, gt=0.0, description="Hz, simulator output and identifier update rate")
+    excitation: ExcitationConfig = ExcitationConfig()
+    identifiers: dict[str, dict] = Field(default_factory=lambda: {"wnn": {}, "wnn_sp": {}, "rls": {}})
+
+    @field_validator("identifiers")
+    @classmethod
+    def _known_and_valid(cls, value: dict[str, dict]) -> dict[str, dict]:
+        for name, fields in value.items():
+            if name not in CONFIG_MODELS:
+                raise ValueError(f"identifiers.{name}: unknown identifier, expected one of {sorted(CONFIG_MODELS)}")
+            make_identifier(name, fields or {}, 0)  # validates the fields; errors name the key
+        return value
+
+
+def load_run(path: Path | str = DEFAULT_CONFIG) -> IdentificationRun:
+    """Read and validate an identification YAML; ValueError naming the file and the bad key."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+        return IdentificationRun.model_validate(data)
+    except (OSError, yaml.YAMLError, ValidationError, ValueError) as err:
+        raise ValueError(f"{path}: {err}") from None
+
+
+def fly_identification(run: IdentificationRun, seed: int = 0):
+    """Fly the run; return (IdentificationLog, {name: identifier}) for evaluation."""
+    sim = Simulator(run.vehicle, SimConfig(rate_hz=run.rate_hz), seed=seed)
+    trim = trim_level(sim.plant, run.airspeed_mps, pd=-run.altitude_m)
+    sim.reset(trim.x13, trim.delta)
+    identifiers = {name: make_identifier(name, fields or {}, seed) for name, fields in run.identifiers.items()}
+    log = IdentificationLog(identifiers)
+    u_prev = sim.command.copy()  # the phase's initial command: the trim
+    for _ in range(round(run.duration_s * run.rate_hz)):
+        y = state12_from_x13(sim.measured_x13())
+        log.append(sim.t, y, {name: ident.update(u_prev, y) for name, ident in identifiers.items()})
+        sim.step(excitation_command(sim.t, trim.delta, run.excitation, seed))
+        u_prev = sim.command.copy()
+    return log, identifiers
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m tailsitter_wnn_id.identify", description=__doc__.split("\n")[0])
+    parser.add_argument("--seed", type=int, default=0, help="seed of the excitation and the network initialisation")
+    parser.add_argument("--duration", type=float, help="s, flight time (default: from the config)")
+    parser.add_argument("--config", default=str(DEFAULT_CONFIG), help="identification YAML")
+    parser.add_argument("--json", help="also write {identification_rms: ...} to this file")
+    args = parser.parse_args(argv)
+    try:
+        run = load_run(args.config)
+        if args.duration is not None:
+            run = IdentificationRun.model_validate({**run.model_dump(), "duration_s": args.duration})
+    except (ValueError, ValidationError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    log, identifiers = fly_identification(run, args.seed)
+    rms = log.rms(run.warmup_s)
+    print(f"{run.vehicle} open loop from {run.airspeed_mps} m/s cruise trim, {run.excitation.kind} excitation, "
+          f"seed {args.seed}, {run.duration_s} s at {run.rate_hz} Hz; RMS of y - y_hat for t >= {run.warmup_s} s "
+          f"(m, m/s, rad/s, rad)")
+    print(format_table(rms, {"(y - y(0), context)": log.hold_rms(run.warmup_s)}))
+    for name, ident in identifiers.items():
+        print(f"{name}: {ident.counters}")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"identification_rms": rms}, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
