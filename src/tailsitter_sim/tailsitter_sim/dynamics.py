@@ -24,6 +24,7 @@ from .params import (
 )
 
 _jit = njit(cache=True, fastmath=False, error_model="numpy")
+VA_MIN = 1e-9  # m/s: below this airspeed alpha and beta are defined as 0 (forces scale with Va^2)
 
 
 @_jit
@@ -46,7 +47,7 @@ def air_data(x, wind_ned, gust_body):
     """Airspeed Va (m/s), alpha, beta (rad) and body airspeed components (B&M eq 2.8).
 
     alpha = atan2(w_r, u_r) (B&M's atan(w_r/u_r) extended to flying backwards, as a tail-sitter
-    does when it descends on its tail); alpha = beta = 0 at Va = 0.
+    does when it descends on its tail); alpha = beta = 0 at Va < VA_MIN (rounding-level airspeed).
     """
     e0, e1, e2, e3 = x[6], x[7], x[8], x[9]
     wn, we, wd = wind_ned[0], wind_ned[1], wind_ned[2]
@@ -58,8 +59,8 @@ def air_data(x, wind_ned, gust_body):
     vr = x[4] - wv - gust_body[1]
     wr = x[5] - ww - gust_body[2]
     Va = math.sqrt(ur * ur + vr * vr + wr * wr)
-    if Va == 0.0:
-        return 0.0, 0.0, 0.0, ur, vr, wr
+    if Va < VA_MIN:
+        return Va, 0.0, 0.0, ur, vr, wr
     alpha = math.atan2(wr, ur)
     beta = math.asin(vr / Va)
     return Va, alpha, beta, ur, vr, wr

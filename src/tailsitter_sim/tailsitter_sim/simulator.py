@@ -51,7 +51,7 @@ class SimConfig(_Config):
     """The ``sim:`` section of a phase file."""
 
     rate_hz: float = Field(100.0, gt=0, description="output (and command) rate, Hz")
-    substeps: int = Field(1, ge=1, description="RK4 steps per output period (docs/model.md: convergence)")
+    substeps: int = Field(2, ge=1, description="RK4 steps per output period (docs/model.md: convergence test)")
     actuator_lag: ActuatorLag = ActuatorLag()
     wind_ned: tuple[float, float, float] = Field((0.0, 0.0, 0.0), description="steady wind, m/s, NED")
     turbulence: Literal["none", "light", "moderate", "severe"] = "none"
