@@ -54,11 +54,15 @@ def hover_attitude(outer: HoverOuterLoop, gravity: float, e_upright: Quat,
 
 
 class VerticalProfile:
-    """Climb-rate reference with a bounded rate of change, integrated into an altitude reference."""
+    """Climb-rate reference with a bounded rate of change, integrated into an altitude reference.
 
-    def __init__(self, h0: float, accel: float, dt: float) -> None:
+    Starts at the measured altitude and climb rate, so a phase that begins moving (Table 5's
+    5 m/s) gets a reference that first brings that motion to the commanded rate smoothly.
+    """
+
+    def __init__(self, h0: float, climb0: float, accel: float, dt: float) -> None:
         self.h = h0
-        self.climb = 0.0
+        self.climb = climb0
         self.accel = accel
         self.dt = dt
 
@@ -98,7 +102,7 @@ class HoverGuidance:
         h = -p_ned[2]
         if self.profile is None:
             self.hold_ne = (p_ned[0], p_ned[1])
-            self.profile = VerticalProfile(h, cfg.climb_accel_mps2, self.dt)
+            self.profile = VerticalProfile(h, -v_ned[2], cfg.climb_accel_mps2, self.dt)
         h_ref, climb = self.profile.advance(self._climb_command(self.profile.h))
         if isinstance(cfg, LandingGuidance) and h <= cfg.motor_cut_altitude_m:
             self.motor_cut = True

@@ -1,0 +1,112 @@
+# Cruise (paper section 5.4): straight and level at 7.2 m/s, holding altitude and heading.
+# Units: m, m/s, rad, rad/s, s; throttle 0..1. Gains are the per-sample gains of eq 32
+# (ki = Ki * dt, kd = Kd / dt). Channel roles: docs/control.md.
+phase: cruise
+description: Hold 7.2 m/s, 10 m altitude and the initial heading for 30 s
+vehicle: vbat
+sim:
+  rate_hz: 100.0
+  substeps: 1
+initial_state:           # Table 3
+  pn: 0.0
+  pe: 0.0
+  pd: -10.0
+  u: 7.2
+  v: 0.0
+  w: 0.0
+  p: 0.0
+  q: 0.0
+  r: 0.0
+  phi: 0.0
+  theta: 0.0
+  psi: 0.0
+  notes: >-
+    Table 3 with Pd = 10 read as 10 m altitude (pd = -10 in NED). w = 0 and theta = 0 as
+    printed, i.e. alpha = 0 instead of the text's 1.386 deg trim: the run starts slightly off
+    trim and the controller settles it.
+initial_command: trim_level   # level trim of the plant at the initial speed (7.2 m/s)
+identifiers:
+  drive: wnn
+  run:
+    wnn: {}
+controller:
+  dt_s: 0.01
+  sensitivity_clip: 10.0
+  guidance:
+    kind: cruise
+    airspeed_mps: 7.2
+    theta_trim_rad: 0.02419   # level trim alpha at 7.2 m/s (tailsitter_sim.trim_level): 1.386 deg
+    kp_h: 0.1                 # rad/m
+    kd_h: 0.15                # rad s/m
+    max_pitch_offset_rad: 0.1 # keeps alpha clear of the stall (alpha0 = 0.2 rad) in gusts
+    kp_psi: 0.5               # rad of bank per rad of heading error
+    max_bank_rad: 0.3
+  channels:
+    delta_a:               # u1: roll
+      error: {phi: 1.0, p: 0.2}
+      gains: {kp: 1.1, ki: 0.011, kd: 0.0}
+      learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
+      gain_min: {kp: 0.55, ki: 0.0055, kd: 0.0}
+      gain_max: {kp: 1.65, ki: 0.0165, kd: 0.05}
+      limits: [-0.4, 0.4]
+      sensitivity_output: p
+      sensitivity_sign: 1
+    delta_e:               # u2: pitch (reference from the altitude loop)
+      error: {theta: 1.0, q: 0.2}
+      gains: {kp: -0.9, ki: -0.009, kd: 0.0}
+      learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
+      gain_min: {kp: -1.35, ki: -0.0135, kd: -0.05}
+      gain_max: {kp: -0.45, ki: -0.0045, kd: 0.0}
+      limits: [-0.4, 0.4]
+      sensitivity_output: q
+      sensitivity_sign: 1
+    delta_t:               # u3: speed and altitude (total energy: a sink adds thrust, not only pitch)
+      error: {Va: 1.0, h: 1.0}
+      gains: {kp: 0.2, ki: 0.001, kd: 0.0}
+      learning_rates: {kp: 0.1, ki: 0.001, kd: 0.001}
+      gain_min: {kp: 0.1, ki: 0.0005, kd: 0.0}
+      gain_max: {kp: 0.3, ki: 0.002, kd: 0.05}
+      limits: [0.0, 1.0]
+      sensitivity_output: u
+      sensitivity_sign: 1
+    delta_r:               # u4: yaw (heading)
+      error: {psi: 1.0, r: 0.4}
+      gains: {kp: -1.2, ki: -0.012, kd: 0.0}
+      learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
+      gain_min: {kp: -1.8, ki: -0.018, kd: -0.05}
+      gain_max: {kp: -0.6, ki: -0.006, kd: 0.0}
+      limits: [-0.4, 0.4]
+      sensitivity_output: r
+      sensitivity_sign: 1
+duration_s: 30.0
+criteria:
+  identification_warmup_s: 2.0
+  rms_airspeed_error: {threshold: 0.2}
+  rms_altitude_error: {threshold: 0.5}
+  rms_roll_error: {threshold: 0.05}
+  rms_pitch_error: {threshold: 0.05}
+  rms_yaw_error: {threshold: 0.05}
+deviations:
+  - "Table 3 Pd = 10 is read as 10 m altitude (pd = -10 m NED), as the text says."
+  - "Table 3 w = 0, theta = 0 kept as printed (alpha = 0, not the text's 1.386 deg trim)."
+  - "Table 4 gains are the 'paper' preset; the default gains are tuned for this plant (docs/control.md)."
+presets:
+  paper:                   # Table 4 initial gains, same channel errors; bounds +-50 % around them
+    controller:
+      channels:
+        delta_a:
+          gains: {kp: 0.1, ki: 0.01, kd: 0.12}
+          gain_min: {kp: 0.05, ki: 0.005, kd: 0.06}
+          gain_max: {kp: 0.15, ki: 0.015, kd: 0.18}
+        delta_e:
+          gains: {kp: 0.0001, ki: 0.0000001, kd: 0.00001}
+          gain_min: {kp: 0.00005, ki: 0.00000005, kd: 0.000005}
+          gain_max: {kp: 0.00015, ki: 0.00000015, kd: 0.000015}
+        delta_t:
+          gains: {kp: 0.5, ki: 0.05, kd: 0.15}
+          gain_min: {kp: 0.25, ki: 0.025, kd: 0.075}
+          gain_max: {kp: 0.75, ki: 0.075, kd: 0.225}
+        delta_r:
+          gains: {kp: 0.0001, ki: 0.0000001, kd: 0.000001}
+          gain_min: {kp: 0.00005, ki: 0.00000005, kd: 0.0000005}
+          gain_max: {kp: 0.00015, ki: 0.00000015, kd: 0.0000015}

@@ -1,0 +1,115 @@
+# Landing (paper section 5.5): vertical descent on the tail from 30 m and touchdown.
+# Units: m, m/s, rad, rad/s, s; throttle 0..1. Gains are the per-sample gains of eq 32
+# (ki = Ki * dt, kd = Kd / dt). Channel roles in hover: docs/control.md.
+phase: landing
+description: Descend vertically on the tail from 30 m and touch down gently where it started
+vehicle: vbat
+sim:
+  rate_hz: 100.0
+  substeps: 1
+initial_state:           # Table 5
+  pn: 0.0
+  pe: 0.0
+  pd: -30.0
+  u: 5.0
+  v: 0.0
+  w: 0.0
+  p: 0.0
+  q: 0.0
+  r: 0.0
+  phi: 0.0
+  theta: 1.5707963267948966   # pi/2: on the tail, body x up
+  psi: 0.0
+  notes: >-
+    Table 5 prints Pn = 30; the text says altitude 30 m, so pn = 0 and pd = -30. u = 5 m/s is
+    kept as printed: along body x, which points up at theta = 90 deg, so the vehicle starts
+    climbing at 5 m/s and the controller must first stop the climb.
+initial_command: trim_hover
+identifiers:
+  drive: wnn
+  run:
+    wnn: {}
+controller:
+  dt_s: 0.01
+  sensitivity_clip: 10.0
+  guidance:
+    kind: landing
+    descent_rate_mps: 0.8
+    flare_altitude_m: 3.0
+    touchdown_rate_mps: 0.3
+    climb_accel_mps2: 3.0   # also brings Table 5's 5 m/s climb to a stop in 1.7 s
+    motor_cut_altitude_m: 0.0   # throttle cut on ground contact
+    outer:
+      kp_pos: 1.0          # 1/s^2
+      kd_pos: 1.8          # 1/s
+      max_tilt_rad: 0.3
+      heading_rad: 0.0
+  channels:
+    delta_a:               # u1: rotation about body x = about the vertical in hover (heading)
+      error: {phi: 1.0, p: 0.2}
+      gains: {kp: 1.1, ki: 0.011, kd: 0.0}
+      learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
+      gain_min: {kp: 0.55, ki: 0.0055, kd: 0.0}
+      gain_max: {kp: 1.65, ki: 0.0165, kd: 0.05}
+      limits: [-0.4, 0.4]
+      sensitivity_output: p
+      sensitivity_sign: 1
+    delta_e:               # u2: rotation about body y (east): tilts the thrust north/south
+      error: {theta: 1.0, q: 0.2}
+      gains: {kp: -0.9, ki: -0.009, kd: 0.0}
+      learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
+      gain_min: {kp: -1.35, ki: -0.0135, kd: -0.05}
+      gain_max: {kp: -0.45, ki: -0.0045, kd: 0.0}
+      limits: [-0.4, 0.4]
+      sensitivity_output: q
+      sensitivity_sign: 1
+    delta_t:               # u3: thrust along body x = up: altitude and climb rate
+      error: {h: 1.0, u: 0.9}
+      gains: {kp: 0.15, ki: 0.00075, kd: 0.0}
+      learning_rates: {kp: 0.1, ki: 0.001, kd: 0.001}
+      gain_min: {kp: 0.075, ki: 0.000375, kd: 0.0}
+      gain_max: {kp: 0.225, ki: 0.0015, kd: 0.05}
+      limits: [0.0, 1.0]
+      sensitivity_output: u
+      sensitivity_sign: 1
+    delta_r:               # u4: rotation about body z (north in hover): tilts the thrust east/west
+      error: {psi: 1.0, r: 0.32}
+      gains: {kp: -1.8, ki: -0.018, kd: 0.0}
+      learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
+      gain_min: {kp: -2.7, ki: -0.027, kd: -0.05}
+      gain_max: {kp: -0.9, ki: -0.009, kd: 0.0}
+      limits: [-0.4, 0.4]
+      sensitivity_output: r
+      sensitivity_sign: 1
+duration_s: 50.0
+criteria:
+  identification_warmup_s: 2.0
+  touchdown_vertical_speed: {threshold: 0.5}
+  touchdown_tilt: {threshold: 10.0}
+  horizontal_drift: {threshold: 1.0}
+  bounce_height: {threshold: 0.01}
+deviations:
+  - "Table 5 Pn = 30 is read as 30 m altitude (pn = 0, pd = -30 m NED), as the text says."
+  - "Table 5 u = 5 m/s kept as printed: a 5 m/s climb along body x (up) at the start."
+  - "Table 6 gains (u1 kp -3.5 ki -0.01 kd -0.001, ...) are the 'paper' preset; the default gains are tuned for this plant (docs/control.md)."
+  - "The descent profile (0.8 m/s, slowing to 0.3 m/s below 3 m) and the motor cut on contact are ours; the paper gives no landing reference."
+presets:
+  paper:                   # Table 6 initial gains, same channel errors; bounds +-50 % around them
+    controller:
+      channels:
+        delta_a:
+          gains: {kp: -3.5, ki: -0.01, kd: -0.001}
+          gain_min: {kp: -5.25, ki: -0.015, kd: -0.0015}
+          gain_max: {kp: -1.75, ki: -0.005, kd: -0.0005}
+        delta_e:
+          gains: {kp: 1.0, ki: 0.1, kd: 0.1}
+          gain_min: {kp: 0.5, ki: 0.05, kd: 0.05}
+          gain_max: {kp: 1.5, ki: 0.15, kd: 0.15}
+        delta_t:
+          gains: {kp: 1.0, ki: 0.09, kd: 1.0}
+          gain_min: {kp: 0.5, ki: 0.045, kd: 0.5}
+          gain_max: {kp: 1.5, ki: 0.135, kd: 1.5}
+        delta_r:
+          gains: {kp: 0.1, ki: 0.1, kd: 0.1}
+          gain_min: {kp: 0.05, ki: 0.05, kd: 0.05}
+          gain_max: {kp: 0.15, ki: 0.15, kd: 0.15}

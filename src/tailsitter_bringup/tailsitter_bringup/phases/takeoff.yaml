@@ -1,0 +1,108 @@
+# Take-off (paper section 5.3): vertical climb from the ground to 10 m, then hover.
+# Units: m, m/s, rad, rad/s, s; throttle 0..1. Gains are the per-sample gains of eq 32
+# (ki = Ki * dt, kd = Kd / dt). Channel roles in hover: docs/control.md.
+phase: takeoff
+description: Climb vertically from the ground to 10 m on the tail and hover there
+vehicle: vbat
+sim:
+  rate_hz: 100.0
+  substeps: 1
+initial_state:           # Table 1
+  pn: 0.0
+  pe: 0.0
+  pd: 0.0
+  u: 0.0
+  v: 0.0
+  w: 0.0
+  p: 0.0
+  q: 0.0
+  r: 0.0
+  phi: 0.0
+  theta: 1.5707963267948966   # pi/2: standing on the tail, body x up
+  psi: 0.0
+  notes: Table 1 as printed; pd = 0 is the ground, where the vehicle stands at rest on its tail.
+initial_command: trim_hover   # thrust = weight: the vehicle rests on the ground until the PIDs add thrust
+identifiers:
+  drive: wnn
+  run:
+    wnn: {}
+controller:
+  dt_s: 0.01
+  sensitivity_clip: 10.0
+  guidance:
+    kind: takeoff
+    target_altitude_m: 10.0
+    climb_rate_mps: 1.0
+    climb_accel_mps2: 0.5
+    outer:
+      kp_pos: 1.0          # 1/s^2
+      kd_pos: 1.8          # 1/s
+      max_tilt_rad: 0.15
+      heading_rad: 0.0     # belly faces north, as in Table 1 (psi = 0)
+  channels:
+    delta_a:               # u1: rotation about body x = about the vertical in hover (heading)
+      error: {phi: 1.0, p: 0.2}
+      gains: {kp: 1.1, ki: 0.011, kd: 0.0}
+      learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
+      gain_min: {kp: 0.55, ki: 0.0055, kd: 0.0}
+      gain_max: {kp: 1.65, ki: 0.0165, kd: 0.05}
+      limits: [-0.4, 0.4]
+      sensitivity_output: p
+      sensitivity_sign: 1
+    delta_e:               # u2: rotation about body y (east): tilts the thrust north/south
+      error: {theta: 1.0, q: 0.2}
+      gains: {kp: -0.9, ki: -0.009, kd: 0.0}
+      learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
+      gain_min: {kp: -1.35, ki: -0.0135, kd: -0.05}
+      gain_max: {kp: -0.45, ki: -0.0045, kd: 0.0}
+      limits: [-0.4, 0.4]
+      sensitivity_output: q
+      sensitivity_sign: 1
+    delta_t:               # u3: thrust along body x = up: altitude and climb rate
+      error: {h: 1.0, u: 0.9}
+      gains: {kp: 0.15, ki: 0.00075, kd: 0.0}
+      learning_rates: {kp: 0.1, ki: 0.001, kd: 0.001}
+      gain_min: {kp: 0.075, ki: 0.000375, kd: 0.0}
+      gain_max: {kp: 0.225, ki: 0.0015, kd: 0.05}
+      limits: [0.0, 1.0]
+      sensitivity_output: u
+      sensitivity_sign: 1
+    delta_r:               # u4: rotation about body z (north in hover): tilts the thrust east/west
+      error: {psi: 1.0, r: 0.32}
+      gains: {kp: -1.8, ki: -0.018, kd: 0.0}
+      learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
+      gain_min: {kp: -2.7, ki: -0.027, kd: -0.05}
+      gain_max: {kp: -0.9, ki: -0.009, kd: 0.0}
+      limits: [-0.4, 0.4]
+      sensitivity_output: r
+      sensitivity_sign: 1
+duration_s: 20.0
+criteria:
+  identification_warmup_s: 2.0
+  altitude_hold_error: {threshold: 0.5, target_m: 10.0, window_s: 5.0}
+  horizontal_drift: {threshold: 1.0}
+  tilt_after_liftoff: {threshold: 10.0}
+deviations:
+  - "Table 1 state unchanged; pd = 0 is read as standing on the ground (the sim's ground plane)."
+  - "Table 2 gains (u1 kp 65 ki -9 kd -9, ...) are the 'paper' preset; the default gains are tuned for this plant (docs/control.md): with Table 2 the aileron (u1) saturates at once."
+  - "The paper's take-off reference is fixed at zero position; here the altitude reference climbs to 10 m (issue 4) at 1 m/s."
+presets:
+  paper:                   # Table 2 initial gains, same channel errors; bounds +-50 % around them
+    controller:
+      channels:
+        delta_a:
+          gains: {kp: 65.0, ki: -9.0, kd: -9.0}
+          gain_min: {kp: 32.5, ki: -13.5, kd: -13.5}
+          gain_max: {kp: 97.5, ki: -4.5, kd: -4.5}
+        delta_e:
+          gains: {kp: 1.0, ki: 0.1, kd: 0.1}
+          gain_min: {kp: 0.5, ki: 0.05, kd: 0.05}
+          gain_max: {kp: 1.5, ki: 0.15, kd: 0.15}
+        delta_t:
+          gains: {kp: 2.0, ki: 0.5, kd: 0.1}
+          gain_min: {kp: 1.0, ki: 0.25, kd: 0.05}
+          gain_max: {kp: 3.0, ki: 0.75, kd: 0.15}
+        delta_r:
+          gains: {kp: 0.1, ki: 0.1, kd: 0.1}
+          gain_min: {kp: 0.05, ki: 0.05, kd: 0.05}
+          gain_max: {kp: 0.15, ki: 0.15, kd: 0.15}

@@ -1,0 +1,111 @@
+"""The in-process runner: plant, identifiers and controller in one loop, no ROS.
+
+The step order is docs/architecture.md's, the one the lockstep ROS graph follows:
+
+    x_meas = sim.measured_x13()
+    est    = identifier.update(u_prev, state12(x_meas))        # every identifier run
+    out    = controller.step(sim.t, x_meas, est[drive].sensitivity)
+    sim.step(out.command)
+    u_prev = out.command
+
+In the identification phase the command is tailsitter_wnn_id's open-loop excitation around
+the initial command instead (no controller). Everything is seeded from one ``seed``.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from tailsitter_awpid import Controller
+from tailsitter_sim import Simulator, trim_hover, trim_level
+from tailsitter_sim.frames import state12_from_x13
+from tailsitter_wnn_id.excitation import excitation_command
+from tailsitter_wnn_id.factory import make_identifier
+
+from .config import PhaseConfig
+from .metrics import FlightRecord, compute_metrics
+
+
+@dataclass
+class RunResult:
+    """A finished run: the per-step record, its metrics (metrics.json content) and config."""
+
+    config: PhaseConfig
+    record: FlightRecord
+    metrics: dict
+
+
+def initial_command(cfg: PhaseConfig, sim: Simulator) -> np.ndarray:
+    """u(-1): the phase's explicit command or the plant's hover / level trim."""
+    if cfg.initial_command == "trim_hover":
+        return trim_hover(sim.plant).delta
+    if cfg.initial_command == "trim_level":
+        s = cfg.initial_state
+        return trim_level(sim.plant, math.sqrt(s.u**2 + s.v**2 + s.w**2), s.pd).delta
+    return cfg.initial_command.array()
+
+
+def fly(cfg: PhaseConfig, seed: int) -> FlightRecord:
+    """Run the phase for duration_s (stops early after a crash); return the per-step record."""
+    sim = Simulator(cfg.vehicle, cfg.sim, seed)
+    u_prev = initial_command(cfg, sim)
+    sim.reset(cfg.initial_state.x13(), u_prev)
+    u_trim = u_prev.copy()
+    identifiers = {name: make_identifier(name, conf, seed) for name, conf in cfg.identifiers.run.items()}
+    drive = cfg.identifiers.drive
+    controller = Controller(cfg.controller, u_prev) if cfg.controller is not None else None
+    n = int(round(cfg.duration_s * cfg.sim.rate_hz))
+    t = np.empty(n)
+    x_true, x_meas = np.empty((n, 13)), np.empty((n, 13))
+    commands, Va = np.empty((n, 4)), np.empty(n)
+    reference = np.empty((n, 13)) if controller else None
+    gains = np.empty((n, 4, 3)) if controller else None
+    estimates = {name: np.empty((n, 12)) for name in identifiers}
+    events: list[tuple[float, str]] = []
+    diverged: set[str] = set()
+    k = 0
+    for k in range(n):
+        t[k] = sim.t
+        x_true[k] = sim.x13
+        x = x_meas[k] = sim.measured_x13()
+        Va[k] = sim.plant.air_data(sim.x13, cfg.sim.wind_ned, sim.gust_body)[0]
+        y = state12_from_x13(x)
+        for name, identifier in identifiers.items():
+            est = identifier.update(u_prev, y)
+            estimates[name][k] = est.y_hat
+            if identifier.guard_trips and name not in diverged:  # first guard trip; the count is in metrics
+                diverged.add(name)
+                events.append((t[k], f"divergence:{name}"))
+            if name == drive:
+                sensitivity = est.sensitivity
+        if controller is not None:
+            out = controller.step(t[k], x, sensitivity)
+            command = out.command
+            reference[k], gains[k] = out.reference, out.gains
+            events.extend((t[k], name) for name in out.events)
+        else:
+            command = excitation_command(t[k], u_trim, cfg.excitation, seed)
+        commands[k] = command
+        events.extend((ev.t, ev.kind) for ev in sim.step(command))
+        u_prev = command
+        if sim.crashed:
+            break
+    m = k + 1
+    return FlightRecord(
+        t=t[:m], x_true=x_true[:m], x_meas=x_meas[:m], commands=commands[:m], Va=Va[:m],
+        reference=None if reference is None else reference[:m],
+        gains=None if gains is None else gains[:m],
+        estimates={name: est[:m] for name, est in estimates.items()}, events=events,
+        identifier_counters={name: dict(identifier.counters) for name, identifier in identifiers.items()},
+    )
+
+
+def run_inprocess(cfg: PhaseConfig, seed: int = 0) -> RunResult:
+    """Fly the phase in process and compute its metrics (backend "inprocess")."""
+    start = time.perf_counter()
+    record = fly(cfg, seed)
+    wall = time.perf_counter() - start
+    metrics = compute_metrics(record, cfg.criteria, cfg.phase, "inprocess", seed, wall)
+    return RunResult(cfg, record, metrics)
