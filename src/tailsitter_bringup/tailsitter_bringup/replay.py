@@ -262,12 +262,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
+    start = time.monotonic()
     try:
         count = replay(options, stop)
     except BagError as exc:
         print(f"replay: {exc}", file=sys.stderr)
         return 2
-    print(f"replay: published {count} messages from {options.run_dir}")
+    print(f"replay: published {count} messages from {options.run_dir} in "
+          f"{time.monotonic() - start:.2f} s")
     return 0
 
 
