@@ -24,6 +24,14 @@ from tailsitter_sim.frames import STATE_NAMES, rotation_body_to_ned, state12_fro
 
 from .config import CriteriaConfig
 
+PAPER_TABLE7 = {
+    "identification": {"phi": 0.226, "theta": 0.103, "psi": 0.083},  # Figure 8 (rad)
+    "takeoff": {"pn": 0.483, "pe": 0.505, "pd": 0.314},  # Figure 9, X Y Z (m)
+    "cruise": {"phi": 0.050, "theta": 0.041, "psi": 0.043},  # Figure 15 (rad)
+    "landing": {"pn": 0.633, "pe": 0.618, "pd": 0.622},  # Figure 16, X Y Z (m)
+}
+"""The paper's Table 7 RMS errors per phase, under our variable names (targets: half of these)."""
+
 CONTACT_ALTITUDE_M = 1e-3
 """h at or below this counts as standing on the ground (pd = 0 is the ground plane)."""
 

@@ -1,0 +1,136 @@
+"""``python bringup.py --phase P [options]``: run a phase, print a summary, exit 0 / 1 / 2.
+
+Exit codes: 0 the phase succeeded, 1 the flight failed (crash, divergence, a criterion
+missed), 2 usage or configuration error (the message names the bad input). Without
+``--inprocess`` the phase runs as the ROS graph (tailsitter_bringup.orchestrator.run_graph);
+with it, sim, identifiers and controller run in this process (tailsitter_bringup.runner).
+Either way ``--out DIR`` receives ``metrics.json`` and the resolved ``config.yaml``.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from .config import PHASES, PhaseConfigError, load_phase
+from .metrics import PAPER_TABLE7, write_metrics
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+TURBULENCE = ("none", "light", "moderate", "severe")
+
+
+def positive_float(text: str) -> float:
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    return value
+
+
+def domain_id(text: str) -> int:
+    value = int(text)
+    if not 0 <= value <= 232:
+        raise argparse.ArgumentTypeError(f"must be a ROS domain id in 0..232, got {text}")
+    return value
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="bringup.py", description="Fly one phase of the tail-sitter SIL and report its verdict.",
+        epilog="exit codes: 0 phase succeeded, 1 flight failed, 2 usage or configuration error")
+    p.add_argument("--phase", choices=PHASES, help="shipped phase file (tailsitter_bringup/phases)")
+    p.add_argument("--config", type=Path, metavar="FILE", help="a phase YAML file instead of the shipped one")
+    p.add_argument("--preset", default="default", metavar="NAME",
+                   help="preset of the phase file: 'default' (tuned gains) or e.g. 'paper' (the paper's tables)")
+    p.add_argument("--duration", type=positive_float, metavar="S", help="override duration_s (s)")
+    p.add_argument("--seed", type=int, default=0, metavar="N", help="seed of everything random (default 0)")
+    p.add_argument("--out", type=Path, metavar="DIR", help="run folder (default runs/<phase>-<UTC time>)")
+    p.add_argument("--turbulence", choices=TURBULENCE, help="Dryden turbulence level (overrides sim.turbulence)")
+    p.add_argument("--sensor-noise", action="store_true", help="switch the sim's seeded sensor noise on")
+    p.add_argument("--inprocess", action="store_true", help="run in one process without ROS")
+    p.add_argument("--realtime", action="store_true", help="ROS graph: wall-clock stepping instead of lockstep")
+    p.add_argument("--domain-id", type=domain_id, metavar="N", help="ROS graph: ROS_DOMAIN_ID (default: a free one)")
+    return p
+
+
+def overrides_from(args: argparse.Namespace) -> dict:
+    """The nested phase overrides the flags ask for."""
+    out: dict = {}
+    if args.duration is not None:
+        out["duration_s"] = args.duration
+    sim: dict = {}
+    if args.turbulence is not None:
+        sim["turbulence"] = args.turbulence
+    if args.sensor_noise:
+        sim["sensor_noise"] = {"enabled": True}
+    if sim:
+        out["sim"] = sim
+    return out
+
+
+def summary_table(metrics: dict) -> str:
+    """The printed summary: verdict, criteria, tracking RMS and identification RMS beside
+    the paper's Table 7 where it has a number."""
+    paper = PAPER_TABLE7.get(metrics["phase"], {})
+    lines = [f"phase {metrics['phase']} ({metrics['backend']}, seed {metrics['seed']}): "
+             f"{metrics['verdict'].upper()}   {metrics['steps']} steps, "
+             f"{metrics['sim_time_s']:.2f} s sim in {metrics['wall_time_s']:.2f} s wall", "",
+             f"{'criterion':28s} {'value':>10s} {'threshold':>10s} {'unit':6s} result"]
+    for c in metrics["criteria"]:
+        value = "n/a" if c["value"] is None else f"{c['value']:.4g}"
+        lines.append(f"{c['name']:28s} {value:>10s} {c['threshold']:>10.4g} {c['unit']:6s} "
+                     f"{'pass' if c['passed'] else 'FAIL'}")
+    if metrics["tracking_rms"]:
+        lines += ["", f"{'tracking RMS':14s} {'value':>10s} {'paper T7':>10s}"]
+        for name, value in metrics["tracking_rms"].items():
+            ref = f"{paper[name]:.3f}" if name in paper else ""
+            lines.append(f"{name:14s} {value:>10.4f} {ref:>10s}")
+    ident = metrics.get("identification_rms") or {}
+    if ident:
+        names = list(next(iter(ident.values())))
+        lines += ["", f"{'identification RMS':18s} " + " ".join(f"{n:>8s}" for n in names)]
+        for who, row in ident.items():
+            lines.append(f"{who:18s} " + " ".join(f"{row[n]:8.4f}" for n in names))
+        if metrics["phase"] == "identification":
+            lines.append(f"{'paper T7 (Fig. 8)':18s} " + " ".join(
+                f"{paper[n]:8.3f}" if n in paper else f"{'':8s}" for n in names))
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)  # exits 2 naming a bad flag or value
+    if args.phase is None and args.config is None:
+        parser().error("one of --phase or --config is required")
+    try:
+        cfg = load_phase(args.config or args.phase, args.preset, overrides_from(args))
+    except PhaseConfigError as err:
+        print(f"bringup.py: configuration error: {err}", file=sys.stderr)
+        return EXIT_USAGE
+    if args.phase is not None and cfg.phase != args.phase:
+        print(f"bringup.py: --phase {args.phase} but {args.config} is a {cfg.phase} phase", file=sys.stderr)
+        return EXIT_USAGE
+    out_dir = args.out or Path("runs") / f"{cfg.phase}-{time.strftime('%Y%m%d-%H%M%S', time.gmtime())}"
+    if args.inprocess:
+        from .runner import run_inprocess
+
+        out_dir.mkdir(parents=True, exist_ok=True)
+        (out_dir / "config.yaml").write_text(cfg.resolved_yaml())
+        metrics = run_inprocess(cfg, args.seed).metrics
+        write_metrics(metrics, out_dir)
+        code = EXIT_OK if metrics["verdict"] == "success" else EXIT_FAILED
+    else:
+        from .orchestrator import run_graph
+
+        result = run_graph(cfg, out_dir=out_dir, seed=args.seed, realtime=args.realtime,
+                           domain_id=args.domain_id)
+        if result.error:
+            print(f"bringup.py: {result.error}", file=sys.stderr)
+        metrics, code = result.metrics, result.exit_code
+    if metrics is not None:
+        print(summary_table(metrics))
+        print(f"\nrun folder: {out_dir}")
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())
