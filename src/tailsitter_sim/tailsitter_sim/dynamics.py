@@ -37,6 +37,24 @@ def _logistic(z):
 
 
 @_jit
+def body_to_ned(x, a, b, c):
+    """R(e) [a b c]: a body-frame vector in NED, e = x[6:10] (B&M appendix B)."""
+    e0, e1, e2, e3 = x[6], x[7], x[8], x[9]
+    return ((e1 * e1 + e0 * e0 - e2 * e2 - e3 * e3) * a + 2 * (e1 * e2 - e3 * e0) * b + 2 * (e1 * e3 + e2 * e0) * c,
+            2 * (e1 * e2 + e3 * e0) * a + (e2 * e2 + e0 * e0 - e1 * e1 - e3 * e3) * b + 2 * (e2 * e3 - e1 * e0) * c,
+            2 * (e1 * e3 - e2 * e0) * a + 2 * (e2 * e3 + e1 * e0) * b + (e3 * e3 + e0 * e0 - e1 * e1 - e2 * e2) * c)
+
+
+@_jit
+def ned_to_body(x, a, b, c):
+    """R(e)^T [a b c]: an NED vector in body axes, e = x[6:10]."""
+    e0, e1, e2, e3 = x[6], x[7], x[8], x[9]
+    return ((e1 * e1 + e0 * e0 - e2 * e2 - e3 * e3) * a + 2 * (e1 * e2 + e3 * e0) * b + 2 * (e1 * e3 - e2 * e0) * c,
+            2 * (e1 * e2 - e3 * e0) * a + (e2 * e2 + e0 * e0 - e1 * e1 - e3 * e3) * b + 2 * (e2 * e3 + e1 * e0) * c,
+            2 * (e1 * e3 + e2 * e0) * a + 2 * (e2 * e3 - e1 * e0) * b + (e3 * e3 + e0 * e0 - e1 * e1 - e2 * e2) * c)
+
+
+@_jit
 def sigma(alpha, M, alpha0):
     """Blending function of B&M eq 4.10, rewritten overflow-free as 1 - s(-M(a-a0)) s(M(a+a0))."""
     return 1.0 - _logistic(-M * (alpha - alpha0)) * _logistic(M * (alpha + alpha0))
@@ -49,12 +67,7 @@ def air_data(x, wind_ned, gust_body):
     alpha = atan2(w_r, u_r) (B&M's atan(w_r/u_r) extended to flying backwards, as a tail-sitter
     does when it descends on its tail); alpha = beta = 0 at Va < VA_MIN (rounding-level airspeed).
     """
-    e0, e1, e2, e3 = x[6], x[7], x[8], x[9]
-    wn, we, wd = wind_ned[0], wind_ned[1], wind_ned[2]
-    # steady wind rotated into the body frame: R^T wind_ned
-    wu = (e1 * e1 + e0 * e0 - e2 * e2 - e3 * e3) * wn + 2 * (e1 * e2 + e3 * e0) * we + 2 * (e1 * e3 - e2 * e0) * wd
-    wv = 2 * (e1 * e2 - e3 * e0) * wn + (e2 * e2 + e0 * e0 - e1 * e1 - e3 * e3) * we + 2 * (e2 * e3 + e1 * e0) * wd
-    ww = 2 * (e1 * e3 + e2 * e0) * wn + 2 * (e2 * e3 - e1 * e0) * we + (e3 * e3 + e0 * e0 - e1 * e1 - e2 * e2) * wd
+    wu, wv, ww = ned_to_body(x, wind_ned[0], wind_ned[1], wind_ned[2])  # steady wind in body axes
     ur = x[3] - wu - gust_body[0]
     vr = x[4] - wv - gust_body[1]
     wr = x[5] - ww - gust_body[2]
@@ -186,10 +199,7 @@ def rigid_body_into(out, x, fm, P):
     u, v, w = x[3], x[4], x[5]
     e0, e1, e2, e3 = x[6], x[7], x[8], x[9]
     p, q, r = x[10], x[11], x[12]
-    # position: R(e) v (eqs 1-3 in quaternion form)
-    out[0] = (e1 * e1 + e0 * e0 - e2 * e2 - e3 * e3) * u + 2 * (e1 * e2 - e3 * e0) * v + 2 * (e1 * e3 + e2 * e0) * w
-    out[1] = 2 * (e1 * e2 + e3 * e0) * u + (e2 * e2 + e0 * e0 - e1 * e1 - e3 * e3) * v + 2 * (e2 * e3 - e1 * e0) * w
-    out[2] = 2 * (e1 * e3 - e2 * e0) * u + 2 * (e2 * e3 + e1 * e0) * v + (e3 * e3 + e0 * e0 - e1 * e1 - e2 * e2) * w
+    out[0], out[1], out[2] = body_to_ned(x, u, v, w)  # eqs 1-3 in quaternion form
     # translation (eqs 4-6)
     mass = P[MASS]
     out[3] = r * v - q * w + fm[0] / mass
