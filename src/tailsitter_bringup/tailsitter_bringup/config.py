@@ -229,7 +229,8 @@ def load_phase(name_or_path: str | Path, preset: str = "default", overrides: dic
         if preset not in presets:
             raise PhaseConfigError(f"{source}: preset {preset!r} not defined; presets: {['default', *presets]}")
         data = deep_merge(data, presets[preset])
-    data["preset"] = preset
+        data["preset"] = preset
+    data.setdefault("preset", preset)  # a resolved file keeps the preset it was made with
     if overrides:
         data = deep_merge(data, overrides)
     try:

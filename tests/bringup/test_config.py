@@ -1,0 +1,83 @@
+"""The phase schema: every shipped phase and preset loads; bad input is rejected by name."""
+import pytest
+import yaml
+
+from tailsitter_bringup.config import PHASES, PhaseConfigError, load_phase, phase_file, phase_presets
+
+
+@pytest.mark.parametrize("phase", PHASES)
+def test_every_shipped_phase_and_preset_validates(phase):
+    for preset in phase_presets(phase):
+        cfg = load_phase(phase, preset)
+        assert cfg.phase == phase and cfg.preset == preset
+        assert cfg.deviations, "every phase file lists its deviations from the paper"
+        assert (cfg.controller is None) == (phase == "identification")
+
+
+def test_paper_preset_carries_the_tables_gains():
+    takeoff = load_phase("takeoff", "paper").controller.channels
+    assert takeoff.delta_a.gains.as_tuple() == (65.0, -9.0, -9.0)  # Table 2, u1
+    landing = load_phase("landing", "paper").controller.channels
+    assert landing.delta_t.gains.as_tuple() == (1.0, 0.09, 1.0)  # Table 6, u3
+    cruise = load_phase("cruise", "paper").controller.channels
+    assert cruise.delta_e.gains.as_tuple() == (0.0001, 0.0000001, 0.00001)  # Table 4, u2
+
+
+def write_variant(tmp_path, edit):
+    data = yaml.safe_load(phase_file("cruise")[0])
+    edit(data)
+    path = tmp_path / "variant.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_unknown_key_is_named(tmp_path):
+    path = write_variant(tmp_path, lambda d: d["controller"]["channels"]["delta_e"].update(kpp=1.0))
+    with pytest.raises(PhaseConfigError, match=r"controller\.channels\.delta_e\.kpp"):
+        load_phase(path)
+
+
+def test_missing_key_is_named(tmp_path):
+    path = write_variant(tmp_path, lambda d: d["initial_state"].pop("theta"))
+    with pytest.raises(PhaseConfigError, match=r"initial_state\.theta"):
+        load_phase(path)
+
+
+def test_gain_outside_its_bounds_is_named(tmp_path):
+    path = write_variant(tmp_path, lambda d: d["controller"]["channels"]["delta_t"]["gains"].update(kp=5.0))
+    with pytest.raises(PhaseConfigError, match=r"delta_t.*gains\.kp"):
+        load_phase(path)
+
+
+def test_unknown_identifier_and_drive_are_named(tmp_path):
+    path = write_variant(tmp_path, lambda d: d["identifiers"]["run"].update(ekf={}))
+    with pytest.raises(PhaseConfigError, match=r"identifiers\.run.*ekf"):
+        load_phase(path)
+    path = write_variant(tmp_path, lambda d: d["identifiers"].update(drive="rls"))
+    with pytest.raises(PhaseConfigError, match=r"drive"):
+        load_phase(path)
+
+
+def test_controller_step_must_match_the_sim_rate(tmp_path):
+    path = write_variant(tmp_path, lambda d: d["controller"].update(dt_s=0.02))
+    with pytest.raises(PhaseConfigError, match=r"dt_s"):
+        load_phase(path)
+
+
+def test_malformed_yaml_unknown_phase_and_preset(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("phase: cruise\n  oops: [\n")
+    with pytest.raises(PhaseConfigError, match="not valid YAML"):
+        load_phase(bad)
+    with pytest.raises(PhaseConfigError, match="'hover'"):
+        load_phase("hover")
+    with pytest.raises(PhaseConfigError, match="preset 'fast'"):
+        load_phase("cruise", "fast")
+
+
+def test_overrides_merge_and_resolved_yaml_round_trips(tmp_path):
+    cfg = load_phase("cruise", overrides={"duration_s": 2.0, "sim": {"turbulence": "light"}})
+    assert cfg.duration_s == 2.0 and cfg.sim.turbulence == "light"
+    path = tmp_path / "resolved.yaml"
+    path.write_text(cfg.resolved_yaml())
+    assert load_phase(path) == cfg
