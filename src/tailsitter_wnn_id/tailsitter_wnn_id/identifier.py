@@ -53,6 +53,11 @@ class OnlineIdentifier(ABC):
         self.theta = np.empty(0)
         self.reset()
 
+    def __setstate__(self, state: dict) -> None:
+        """copy.deepcopy and pickle copy arrays one by one: re-make the parameter views."""
+        self.__dict__.update(state)
+        self._bind_views()
+
     # ----- public interface -------------------------------------------------------------
     def reset(self) -> None:
         """Forget everything learnt: fresh parameters, operating point and counters."""
@@ -128,6 +133,10 @@ class OnlineIdentifier(ABC):
     @abstractmethod
     def _reset_model(self) -> None:
         """Fresh parameters in ``self.theta`` (from the seed) and empty histories."""
+
+    @abstractmethod
+    def _bind_views(self) -> None:
+        """(Re)create the named views into ``self.theta`` (and other buffers)."""
 
     @abstractmethod
     def _start(self, u_n: np.ndarray, y_n: np.ndarray) -> None:

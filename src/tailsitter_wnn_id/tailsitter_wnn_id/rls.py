@@ -35,13 +35,16 @@ class RLSIdentifier(OnlineIdentifier):
         cfg = self.config
         # theta holds Theta (n_phi, 12) and P (n_phi, n_phi), so the guard covers both
         self.theta = np.zeros(self._n_phi * N_OUTPUTS + self._n_phi * self._n_phi)
-        self.Theta = self.theta[: self._n_phi * N_OUTPUTS].reshape(self._n_phi, N_OUTPUTS)
-        self.P = self.theta[self._n_phi * N_OUTPUTS :].reshape(self._n_phi, self._n_phi)
+        self._bind_views()
         self.P[:] = cfg.p0 * np.eye(self._n_phi)
         self.Theta[:N_OUTPUTS] = np.eye(N_OUTPUTS)  # start as a hold: y_hat(k) = y(k-1)
         self._owner = np.concatenate([np.tile(np.arange(N_OUTPUTS), self._n_phi), np.full(self._n_phi**2, -1)])
         self._phi = np.zeros(self._n_phi)
         self._phi[-1] = 1.0
+
+    def _bind_views(self) -> None:
+        self.Theta = self.theta[: self._n_phi * N_OUTPUTS].reshape(self._n_phi, N_OUTPUTS)
+        self.P = self.theta[self._n_phi * N_OUTPUTS :].reshape(self._n_phi, self._n_phi)
 
     def _start(self, u_n: np.ndarray, y_n: np.ndarray) -> None:
         self._phi[: self._n_y] = np.tile(y_n, self.config.output_lags)
