@@ -90,9 +90,10 @@ class HoverGuidance:
         """Climb-rate command (m/s, up positive) at the reference altitude ``h_ref``."""
         cfg = self.cfg
         if isinstance(cfg, TakeoffGuidance):
-            # decelerate so that the climb ends exactly at the target (v^2 = 2 a d)
-            to_go = max(0.0, cfg.target_altitude_m - h_ref)
-            return min(cfg.climb_rate_mps, math.sqrt(2.0 * cfg.climb_accel_mps2 * to_go))
+            # toward the target, slowing so that the motion ends exactly there (v^2 = 2 a d)
+            to_go = cfg.target_altitude_m - h_ref
+            speed = min(cfg.climb_rate_mps, math.sqrt(2.0 * cfg.climb_accel_mps2 * abs(to_go)))
+            return math.copysign(speed, to_go)
         blend = min(1.0, max(0.0, h_ref / cfg.flare_altitude_m))
         return -(cfg.touchdown_rate_mps + blend * (cfg.descent_rate_mps - cfg.touchdown_rate_mps))
 

@@ -1,0 +1,99 @@
+"""The AWPID controller on the real plant (no identifier: a finite-difference sensitivity)."""
+import math
+
+import numpy as np
+import pytest
+from tailsitter_sim import Plant, trim_hover, trim_level
+
+from tailsitter_awpid import Controller
+from tailsitter_awpid.attitude import rotate
+from tailsitter_bringup.config import load_phase
+
+DT = 0.01
+
+
+def linear_sensitivity(plant, x13, delta):
+    """(12, 4) d y(k+1) / d u(k) ~ dt * d(xdot)/d(delta) for the velocity and rate rows."""
+    B = np.zeros((13, 4))
+    for j in range(4):
+        d = np.zeros(4)
+        d[j] = 1e-5
+        B[:, j] = (plant.derivatives(x13, delta + d) - plant.derivatives(x13, delta - d)) / 2e-5
+    S = np.zeros((12, 4))
+    S[3:6] = DT * B[3:6]
+    S[6:9] = DT * B[10:13]
+    return S
+
+
+def fly(phase, x0, u0, seconds, sensitivity=None):
+    plant = Plant("vbat")
+    controller = Controller(load_phase(phase).controller, u0)
+    S = linear_sensitivity(plant, x0, u0) if sensitivity is None else sensitivity
+    x, outs = x0.copy(), []
+    for k in range(int(seconds / DT)):
+        out = controller.step(k * DT, x, S)
+        outs.append(out)
+        x = plant.rk4_step(x, out.command, DT)
+    return x, outs
+
+
+def test_hover_recovers_from_an_offset_and_a_climb():
+    trim = trim_hover(Plant("vbat"))
+    x0 = trim.x13.copy()  # hovering at 10 m, the take-off's target altitude
+    x0[3] = 1.0  # but climbing at 1 m/s (body x is up)
+    x0[4] = 0.5  # and drifting east at 0.5 m/s (body y is east)
+    x_end, outs = fly("takeoff", x0, trim.delta, 15.0)
+    assert np.hypot(x_end[0], x_end[1]) < 0.05  # back over the start position it latched
+    assert -x_end[2] == pytest.approx(10.0, abs=0.05)  # and back down at the target altitude
+    assert np.linalg.norm(x_end[3:6]) < 0.05
+
+
+def test_cruise_holds_altitude_speed_and_heading_from_table3():
+    plant = Plant("vbat")
+    trim = trim_level(plant, 7.2)
+    x0 = np.array([0, 0, -10.0, 7.2, 0, 0, 1, 0, 0, 0, 0, 0, 0])  # Table 3: alpha = 0
+    x, outs = fly("cruise", x0, trim.delta, 10.0, linear_sensitivity(plant, trim.x13, trim.delta))
+    assert -x[2] == pytest.approx(10.0, abs=0.1)
+    assert np.linalg.norm(x[3:6]) == pytest.approx(7.2, abs=0.05)
+    v_ned = rotate(tuple(x[6:10]), tuple(x[3:6]))
+    assert abs(math.atan2(v_ned[1], v_ned[0])) < 0.01
+
+
+def test_gains_adapt_within_bounds_and_reference_is_x13_shaped():
+    plant = Plant("vbat")
+    trim = trim_level(plant, 7.2)
+    x0 = np.array([0, 0, -10.0, 7.2, 0, 0, 1, 0, 0, 0, 0, 0, 0])
+    cfg = load_phase("cruise").controller
+    _, outs = fly("cruise", x0, trim.delta, 5.0, linear_sensitivity(plant, trim.x13, trim.delta))
+    gains = np.array([o.gains for o in outs])
+    assert np.any(gains[-1] != gains[0])  # the table start was off trim: something adapted
+    lo = np.array([c.gain_min.as_tuple() for c in cfg.channels.ordered()])
+    hi = np.array([c.gain_max.as_tuple() for c in cfg.channels.ordered()])
+    assert np.all(gains >= lo) and np.all(gains <= hi)
+    ref = outs[-1].reference
+    assert ref.shape == (13,) and np.linalg.norm(ref[6:10]) == pytest.approx(1.0)
+
+
+def test_channel_sensitivity_is_screened_and_clipped():
+    cfg = load_phase("cruise").controller
+    controller = Controller(cfg, np.zeros(4))
+    S = np.zeros((12, 4))
+    S[6, 0] = np.nan  # p / delta_a
+    S[7, 1] = -1e6  # q / delta_e
+    S[3, 2] = 0.5  # u / delta_t
+    s = controller.channel_sensitivity(S)
+    assert s.tolist() == [0.0, -cfg.sensitivity_clip, 0.5, 0.0]
+
+
+def test_landing_cuts_the_motor_on_contact():
+    trim = trim_hover(Plant("vbat"))
+    cfg = load_phase("landing").controller
+    controller = Controller(cfg, trim.delta)
+    x = trim.x13.copy()
+    x[2] = 0.0  # standing on the ground
+    out = controller.step(0.0, x, np.zeros((12, 4)))
+    assert out.events == ("motor_cut",)
+    assert out.command[2] == cfg.channels.delta_t.limits[0]
+    again = controller.step(DT, x, np.ones((12, 4)))
+    assert again.events == () and again.command[2] == cfg.channels.delta_t.limits[0]
+    np.testing.assert_array_equal(again.gains, out.gains)  # no adaptation after the cut
