@@ -22,8 +22,8 @@ def test_linear_system_is_identified_to_stated_rms(linear_system):
     errors, ys = linear_system.fly(identifiers, STEPS)
     rls, wnn_sp, wnn = (_relative_rms(errors[n], ys) for n in ("rls", "wnn_sp", "wnn"))
     assert rls.max() < 1e-3  # the ARX structure contains the system: exact up to round-off
-    assert wnn_sp.max() < 0.25 and wnn_sp.mean() < 0.15  # measured 0.16 / 0.094
-    assert wnn.mean() < 0.8  # measured 0.75: the paper's parallel network fits poorly (docs/wnn.md)
+    assert wnn_sp.max() < 0.2 and wnn_sp.mean() < 0.1  # measured 0.117 / 0.071
+    assert wnn.mean() < 0.8  # measured 0.749 (max 0.94): the paper's parallel network fits poorly (docs/wnn.md)
     assert all(i.counters["guard_trips"] == 0 for i in identifiers)
 
 

@@ -52,8 +52,9 @@ def test_normalized_lms_bounds_the_step_by_the_rate():
     y = np.full(12, 1e3)  # an error of 1e3 normalised units in every output (wnn default scaling)
     out = ident.update(np.array([0.55, 0.45, 0.52, 0.5]), y * np.asarray(ident._y_scale))
     change = (ident.theta - before).reshape(12, -1)
-    # |step_i| = mu |e_i| |g_i| / (1 + |g_i|^2) <= mu |e_i| / 2
-    assert np.all(np.linalg.norm(change, axis=1) <= 0.3 * 1e3 * 0.5 + 1e-9)
+    # |step_i| = mu |e_i| |g_i| / (epsilon + |g_i|^2) <= mu |e_i| / (2 sqrt(epsilon))
+    bound = 0.3 * 1e3 / (2.0 * np.sqrt(ident.config.remedies.epsilon))
+    assert np.all(np.linalg.norm(change, axis=1) <= bound * (1 + 1e-12))
     assert np.all(np.isfinite(out.y_hat))
 
 

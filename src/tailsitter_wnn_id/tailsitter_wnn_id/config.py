@@ -26,7 +26,7 @@ class ScalingConfig(_Strict):
     """
 
     output_scale: tuple[float, ...] = Field(
-        default=(10.0, 10.0, 10.0, 1.0, 1.0, 1.0, 0.5, 0.5, 0.5, 0.2, 0.2, 0.2),
+        default=(100.0, 100.0, 100.0, 1.0, 1.0, 1.0, 0.5, 0.5, 0.5, 0.2, 0.2, 0.2),
         description="per state of y12: m (pn pe pd), m/s (u v w), rad/s (p q r), rad (phi theta psi)",
     )
     input_scale: tuple[float, ...] = Field(
@@ -61,7 +61,8 @@ class RemediesConfig(_Strict):
     rate_ramp_start: float = Field(0.1, gt=0.0, le=1.0, description="learning-rate factor at reset when rate_ramp_s > 0")
     max_step: float = Field(0.0, ge=0.0, description="bound on |change| of each parameter per update (0 = off)")
     decay: float = Field(0.0, ge=0.0, lt=1.0, description="per-update decay of the parameters towards their initial values (0 = off)")
-    normalized: bool = Field(False, description="normalised LMS: output i's step is divided by 1 + |d y_hat_i / d theta|^2")
+    normalized: bool = Field(False, description="normalised LMS: output i's step is divided by epsilon + |d y_hat_i / d theta|^2")
+    epsilon: float = Field(0.01, gt=0.0, description="regulariser of the normalised LMS (normalised units squared)")
 
 
 class WNNConfig(_Strict):

@@ -143,7 +143,7 @@ class WNNIdentifier(OnlineIdentifier):
         # Delta theta = -dE_i/dtheta = e_i dy_hat_i/dtheta (eq 26); theta += mu Delta theta (eqs 27-31)
         step = self._rates * grad * error_n[:, None]
         if rem.normalized:
-            step /= (1.0 + np.einsum("ij,ij->i", grad, grad))[:, None]
+            step /= (rem.epsilon + np.einsum("ij,ij->i", grad, grad))[:, None]
         if rem.rate_ramp_s > 0.0:
             progress = min(1.0, self._k * self.config.dt_s / rem.rate_ramp_s)
             step *= rem.rate_ramp_start + (1.0 - rem.rate_ramp_start) * progress
