@@ -82,7 +82,7 @@ def test_channel_sensitivity_is_screened_and_clipped():
     S[7, 1] = -1e6  # q / delta_e
     S[3, 2] = 0.5  # u / delta_t
     s = controller.channel_sensitivity(S)
-    assert s.tolist() == [0.0, -cfg.sensitivity_clip, 0.5, 0.0]
+    assert s == [0.0, -cfg.sensitivity_clip, 0.5, 0.0]
 
 
 def test_landing_cuts_the_motor_on_contact():

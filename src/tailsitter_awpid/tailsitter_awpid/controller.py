@@ -48,9 +48,8 @@ class Controller:
         self.weights = np.array(
             [[ch.error.get(name, 0.0) for name in ERROR_NAMES] for ch in channels]
         )  # (4, 14): channel error = weights @ error signals
-        self.sensitivity_rows = np.array([Y12_NAMES.index(ch.sensitivity_output) for ch in channels])
-        self.sensitivity_signs = np.array([float(ch.sensitivity_sign) for ch in channels])
-        self._columns = np.arange(len(CHANNELS))
+        self.sensitivity_rows = [Y12_NAMES.index(ch.sensitivity_output) for ch in channels]
+        self.sensitivity_signs = [float(ch.sensitivity_sign) for ch in channels]
         self.pid = AdaptiveIncrementalPID(
             gains=[ch.gains.as_tuple() for ch in channels],
             learning_rates=[ch.learning_rates.as_tuple() for ch in channels],
@@ -67,12 +66,14 @@ class Controller:
             self.guidance = HoverGuidance(g, config.gravity_mps2, config.dt_s)
         self._motor_cut = False
 
-    def channel_sensitivity(self, sensitivity: np.ndarray) -> np.ndarray:
-        """(4,) s_j = sign_j * d(y_hat[row_j])/d(u_j), non-finite -> 0, clipped to +-clip."""
-        s = sensitivity[self.sensitivity_rows, self._columns] * self.sensitivity_signs
-        s[~np.isfinite(s)] = 0.0
+    def channel_sensitivity(self, sensitivity: np.ndarray) -> list[float]:
+        """s_j = sign_j * d(y_hat[row_j])/d(u_j) per channel, non-finite -> 0, clipped to +-clip."""
         clip = self.config.sensitivity_clip
-        return np.minimum(np.maximum(s, -clip), clip)
+        out = []
+        for j, (row, sign) in enumerate(zip(self.sensitivity_rows, self.sensitivity_signs)):
+            s = sign * sensitivity.item(row, j)
+            out.append(0.0 if not math.isfinite(s) else max(-clip, min(clip, s)))
+        return out
 
     def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray) -> ControllerOutput:
         """u(k) from the measured state x13 (see docs/architecture.md) and the (12, 4)
@@ -98,8 +99,9 @@ class Controller:
         if ref.motor_cut and not self._motor_cut:
             self._motor_cut = True
             events = ("motor_cut",)
-        self.pid.step(errors, self.channel_sensitivity(sensitivity), adapt=not self._motor_cut)
-        if self._motor_cut:  # the next increment starts from the cut throttle
-            self.pid.u[THROTTLE] = self.pid.u_min[THROTTLE]
+        command = self.pid.step(errors, self.channel_sensitivity(sensitivity), adapt=not self._motor_cut)
+        if self._motor_cut:
+            self.pid.hold_at_lower_limit(THROTTLE)
+            command = self.pid.u.copy()
         reference = np.array((*ref.p_ned, *v_ref, *ref.e, 0.0, 0.0, 0.0))
-        return ControllerOutput(self.pid.u.copy(), reference, self.pid.gains.copy(), errors, events)
+        return ControllerOutput(command, reference, self.pid.gains.copy(), errors, events)

@@ -31,7 +31,7 @@ class Reference:
 
 def upright(heading_rad: float) -> Quat:
     """Hover attitude: body x up (theta = 90 deg), belly (body z) facing ``heading_rad``."""
-    return tuple(float(c) for c in quaternion_from_euler(0.0, math.pi / 2, heading_rad))
+    return tuple(quaternion_from_euler(0.0, math.pi / 2, heading_rad).tolist())
 
 
 def hover_attitude(outer: HoverOuterLoop, gravity: float, e_upright: Quat,
@@ -132,7 +132,7 @@ class CruiseHoldGuidance:
         pitch_offset = cfg.kp_h * (h_ref - h) - cfg.kd_h * hdot
         pitch_offset = min(cfg.max_pitch_offset_rad, max(-cfg.max_pitch_offset_rad, pitch_offset))
         phi_ref = min(cfg.max_bank_rad, max(-cfg.max_bank_rad, cfg.kp_psi * wrap_angle(psi_ref - psi)))
-        e_ref = tuple(float(c) for c in quaternion_from_euler(phi_ref, cfg.theta_trim_rad + pitch_offset, psi_ref))
+        e_ref = tuple(quaternion_from_euler(phi_ref, cfg.theta_trim_rad + pitch_offset, psi_ref).tolist())
         vn, ve = cfg.airspeed_mps * math.cos(psi_ref), cfg.airspeed_mps * math.sin(psi_ref)
         p_ref = (p0[0] + vn * (t - t0), p0[1] + ve * (t - t0), -h_ref)
         return Reference(p_ref, (vn, ve, 0.0), e_ref, cfg.airspeed_mps, h_ref)

@@ -1,4 +1,4 @@
-"""Incremental (velocity-form) PID with self-tuning gains, paper eqs 32-35, one row per channel.
+"""Incremental (velocity-form) PID with self-tuning gains, paper eqs 32-35, one per channel.
 
 Eq 32 (the printed ``u = u + 1 + ...`` reads u(k) = u(k-1) + ...):
 
@@ -12,29 +12,42 @@ identifier (the factor the printed rules drop; derivation in docs/control.md):
 Gains are clipped to [gain_min, gain_max]; a channel whose previous output sat on an actuator
 limit does not adapt. Anti-windup is structural: u(k-1) is the *clipped* previous output, so
 there is no integrator state to wind up while the actuator saturates.
+
+The per-sample arithmetic is one numba kernel (no fastmath: IEEE-exact, the same numbers in
+the in-process runner and in the awpid node).
 """
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
+def _step(gains, mu, gain_min, gain_max, u_min, u_max, u, e, e1, e2, s, adapt):
+    """Eqs 33-35 then eq 32 for every channel, in place on ``gains``, ``u``, ``e1``, ``e2``."""
+    for j in range(u.shape[0]):
+        r0 = e[j] - e1[j]  # increments of kp, ki, kd in eq 32
+        r1 = e[j]
+        r2 = e[j] - 2.0 * e1[j] + e2[j]
+        if adapt and u_min[j] < u[j] < u_max[j]:  # frozen while the actuator saturates
+            gamma = e[j] * s[j]  # persistent signal
+            gains[j, 0] = min(max(gains[j, 0] + mu[j, 0] * gamma * r0, gain_min[j, 0]), gain_max[j, 0])
+            gains[j, 1] = min(max(gains[j, 1] + mu[j, 1] * gamma * r1, gain_min[j, 1]), gain_max[j, 1])
+            gains[j, 2] = min(max(gains[j, 2] + mu[j, 2] * gamma * r2, gain_min[j, 2]), gain_max[j, 2])
+        du = gains[j, 0] * r0 + gains[j, 1] * r1 + gains[j, 2] * r2  # eq 32
+        u[j] = min(max(u[j] + du, u_min[j]), u_max[j])
+        e2[j] = e1[j]
+        e1[j] = e[j]
 
 
 class AdaptiveIncrementalPID:
     """A bank of n independent adaptive incremental PIDs (n = 4 actuators).
 
-    Arrays are (n, 3) for gains with columns kp, ki, kd and (n,) for everything else. Gains
-    are per sample: ki = Ki_continuous * dt, kd = Kd_continuous / dt.
+    Arrays are (n, 3) for gains (columns kp, ki, kd) and (n,) for the rest. Gains are per
+    sample: ki = Ki_continuous * dt, kd = Kd_continuous / dt.
     """
 
-    def __init__(
-        self,
-        gains: np.ndarray,
-        learning_rates: np.ndarray,
-        gain_min: np.ndarray,
-        gain_max: np.ndarray,
-        u_min: np.ndarray,
-        u_max: np.ndarray,
-        u_initial: np.ndarray,
-    ) -> None:
+    def __init__(self, gains, learning_rates, gain_min, gain_max, u_min, u_max, u_initial) -> None:
         self.gains = np.array(gains, dtype=float)
         self.learning_rates = np.array(learning_rates, dtype=float)
         self.gain_min = np.array(gain_min, dtype=float)
@@ -44,33 +57,26 @@ class AdaptiveIncrementalPID:
         self.u = np.clip(np.array(u_initial, dtype=float), self.u_min, self.u_max)
         self.e1: np.ndarray | None = None  # e(k-1); None until the first step
         self.e2: np.ndarray | None = None  # e(k-2)
-        self._regressors = np.empty_like(self.gains)
 
     @property
     def saturated(self) -> np.ndarray:
         """(n,) bool: the last output sits on an actuator limit."""
         return (self.u <= self.u_min) | (self.u >= self.u_max)
 
-    def step(self, e: np.ndarray, s: np.ndarray, adapt: bool = True) -> np.ndarray:
+    def hold_at_lower_limit(self, channel: int) -> None:
+        """Force a channel's output to its lower limit; its next increment starts from there."""
+        self.u[channel] = self.u_min[channel]
+
+    def step(self, e, s, adapt: bool = True) -> np.ndarray:
         """Advance one sample with errors ``e`` (n,) and sensitivities ``s`` (n,); return u(k).
 
         The error history starts at e(0) (no derivative kick on the first step). Gains are
         adapted first (eqs 33-35, using e(k)) and u(k) is computed with the adapted gains.
         ``adapt=False`` freezes every gain for this step.
         """
+        e = np.asarray(e, dtype=float)
         if self.e1 is None:
-            self.e1 = e.copy()
-            self.e2 = e.copy()
-        regressors = self._regressors  # columns: increments of kp, ki, kd in eq 32
-        regressors[:, 0] = e - self.e1
-        regressors[:, 1] = e
-        regressors[:, 2] = regressors[:, 0] - (self.e1 - self.e2)
-        if adapt:
-            gamma = e * s * ~self.saturated  # persistent signal, zero on a saturated channel
-            gains = self.gains + self.learning_rates * (gamma[:, None] * regressors)
-            self.gains = np.minimum(np.maximum(gains, self.gain_min), self.gain_max)
-        u = self.u + (self.gains * regressors).sum(axis=1)  # eq 32
-        self.u = np.minimum(np.maximum(u, self.u_min), self.u_max)
-        self.e2 = self.e1
-        self.e1 = e
-        return self.u
+            self.e1, self.e2 = e.copy(), e.copy()
+        _step(self.gains, self.learning_rates, self.gain_min, self.gain_max, self.u_min, self.u_max,
+              self.u, e, self.e1, self.e2, np.asarray(s, dtype=float), adapt)
+        return self.u.copy()

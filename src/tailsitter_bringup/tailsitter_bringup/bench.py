@@ -1,0 +1,88 @@
+"""Benchmark (not a test): closed-loop steps per second.
+
+``python -m tailsitter_bringup.bench --inprocess [--phase cruise] [--repeats 3]`` flies the
+phase in process (plant, driving identifier, controller: runner.run_inprocess) ``repeats``
+times and prints the best run, with the median cost of each component alone; the last line
+is ``inprocess: N steps/s``. ``--graph`` also runs tailsitter_bringup.graph_bench's bare
+lockstep ring (ROS transport only) and prints its rate first. Timings depend on the
+machine's load: quote them with it.
+"""
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+
+import numpy as np
+from tailsitter_awpid import Controller
+from tailsitter_sim import Simulator
+from tailsitter_sim.frames import state12_from_x13
+from tailsitter_wnn_id.factory import make_identifier
+
+from .config import PHASES, load_phase
+from .runner import initial_command, run_inprocess
+
+
+def component_costs(phase: str, calls: int = 2000) -> dict[str, float]:
+    """Median microseconds of one sim step, one update per identifier and one controller step,
+    each timed alone at the phase's initial state."""
+    cfg = load_phase(phase)
+    sim = Simulator(cfg.vehicle, cfg.sim, 0)
+    u0 = initial_command(cfg, sim)
+    sim.reset(cfg.initial_state.x13(), u0)
+    x = sim.measured_x13()
+    y = state12_from_x13(x)
+    timed = {}
+    for name, conf in cfg.identifiers.run.items():
+        identifier = make_identifier(name, conf, 0)
+        timed[f"identifier {name}"] = lambda identifier=identifier: identifier.update(u0, y)
+    if cfg.controller is not None:
+        controller = Controller(cfg.controller, u0)
+        sensitivity = np.zeros((12, 4))
+        timed["controller"] = lambda: controller.step(0.0, x, sensitivity)
+    timed["sim step"] = lambda: sim.step(u0)
+    costs = {}
+    for label, call in timed.items():
+        samples = []
+        for _ in range(calls):
+            start = time.perf_counter()
+            call()
+            samples.append(time.perf_counter() - start)
+        costs[label] = 1e6 * statistics.median(samples)
+    return costs
+
+
+def inprocess_rate(phase: str, repeats: int) -> tuple[int, float]:
+    """(steps, best steps/s) of ``repeats`` in-process runs of the phase, seed 0."""
+    cfg = load_phase(phase)
+    best = 0.0
+    steps = 0
+    for _ in range(repeats):
+        metrics = run_inprocess(cfg, seed=0).metrics
+        steps = metrics["steps"]
+        best = max(best, steps / metrics["wall_time_s"])
+    return steps, best
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m tailsitter_bringup.bench", description=__doc__.splitlines()[0])
+    p.add_argument("--inprocess", action="store_true", help="in-process closed loop (the default)")
+    p.add_argument("--graph", action="store_true", help="also the bare ROS lockstep ring (graph_bench)")
+    p.add_argument("--phase", choices=[ph for ph in PHASES if ph != "identification"], default="cruise")
+    p.add_argument("--repeats", type=int, default=3)
+    args = p.parse_args(argv)
+    if args.graph:
+        from .graph_bench import bare_ring
+
+        print(f"graph (bare lockstep ring, ROS transport only): {bare_ring():.0f} steps/s")
+    for label, us in component_costs(args.phase).items():
+        print(f"  {label:22s} {us:8.1f} us (median, alone)")
+    steps, rate = inprocess_rate(args.phase, args.repeats)
+    print(f"{args.phase}: {steps} steps, best of {args.repeats} in-process runs")
+    print(f"inprocess: {rate:.0f} steps/s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
