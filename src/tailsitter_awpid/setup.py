@@ -18,5 +18,5 @@ setup(
     maintainer_email="maintainers@users.noreply.example",
     description="Adaptive wavelet PID controller, per-phase guidance and the awpid node.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["awpid = tailsitter_awpid.node:main"]},
 )

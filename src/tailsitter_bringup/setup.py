@@ -18,5 +18,5 @@ setup(
     maintainer_email="maintainers@users.noreply.example",
     description="Phase files, process orchestration, MCAP recorder, replay, report and the in-process runner.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["recorder = tailsitter_bringup.recorder:main"]},
 )

@@ -18,5 +18,5 @@ setup(
     maintainer_email="maintainers@users.noreply.example",
     description="Tail-sitter 6-DOF plant: vehicle parameters, aerodynamics, rigid body, environment and the sim node.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["sim = tailsitter_sim.node:main"]},
 )

@@ -18,5 +18,5 @@ setup(
     maintainer_email="maintainers@users.noreply.example",
     description="Online wavelet-neural-network identifier (Morlet wavelets, IIR filter), baseline identifiers and the wnn_id node.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["wnn_id = tailsitter_wnn_id.node:main"]},
 )

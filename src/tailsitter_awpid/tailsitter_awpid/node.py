@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import collections
 import sys
+from dataclasses import dataclass
 from collections.abc import Callable
 from typing import Protocol
 
@@ -23,12 +24,61 @@ import numpy as np
 from tailsitter_sim import ros_io, topics
 
 
+CONTROLLER_ORIGIN = "controller"  # marks the events of Controller.step (vs. node life cycle)
+
+
 class ControllerCore(Protocol):
     def time_of(self, stamp_ns: int) -> float:
         """The controller time t_k (s) of a state stamp, exactly as the in-process runner."""
 
     def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray):
-        """-> object with ``command`` (4,), ``reference`` (13,), ``gains`` (4, 3), ``events``."""
+        """-> object with ``command`` (4,), ``reference`` (13,) and ``gains`` (4, 3) (both
+        None in open loop), ``events`` (names)."""
+
+
+@dataclass(frozen=True)
+class OpenLoopOutput:
+    command: np.ndarray
+    reference: None = None
+    gains: None = None
+    events: tuple[str, ...] = ()
+
+
+class PhaseCommandCore:
+    """The phase's command source: the AWPID ``Controller`` (``controller.*`` section), or in
+    the identification phase the open-loop excitation around u(-1) (``excitation.*``).
+
+    Parameters: one of those sections, ``rate_hz`` (the sim's, for t_k), ``initial_command``
+    (4, the resolved u(-1)), ``seed``.
+    """
+
+    def __init__(self, node: ros_io.GraphNode) -> None:
+        from tailsitter_sim.ros_params import declare_section
+
+        from .config import ControllerConfig
+        from .controller import Controller
+        self.rate_hz = float(node.required_param("rate_hz"))
+        self.seed = int(node.param("seed", 0))
+        self.initial_command = np.array(node.required_param("initial_command"), dtype=np.float64)
+        self.controller = self.excitation = None
+        if node.get_parameters_by_prefix("controller"):
+            self.controller = Controller(declare_section(node, "controller", ControllerConfig),
+                                         self.initial_command)
+        elif node.get_parameters_by_prefix("excitation"):
+            from tailsitter_wnn_id.excitation import ExcitationConfig, excitation_command
+            self.excitation = declare_section(node, "excitation", ExcitationConfig)
+            self._excitation_command = excitation_command
+        else:
+            raise ValueError("parameters: neither a controller.* nor an excitation.* section")
+
+    def time_of(self, stamp_ns: int) -> float:
+        return ros_io.step_time(stamp_ns, self.rate_hz)
+
+    def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray):
+        if self.controller is not None:
+            return self.controller.step(t, x13, sensitivity)
+        return OpenLoopOutput(self._excitation_command(t, self.initial_command, self.excitation,
+                                                       self.seed))
 
 
 class AwpidNode(ros_io.GraphNode):
@@ -38,6 +88,8 @@ class AwpidNode(ros_io.GraphNode):
         self._actuators = self.publisher(topics.ACTUATORS)
         self._reference = self.publisher(topics.REFERENCE)
         self._gains = self.publisher(topics.AWPID_GAINS)
+        self._msgs = (ros_io.JointState(), ros_io.Odometry(),
+                      ros_io.multiarray(np.ones((4, 3)), ros_io.GAIN_AXES))
         self.subscription(topics.STATE_MEASURED, self._on_state)
         self.subscription(topics.WNN_SENSITIVITY, self._on_sensitivity)
         self._states: collections.deque = collections.deque()
@@ -56,16 +108,20 @@ class AwpidNode(ros_io.GraphNode):
         while self._states and self._sensitivities:
             stamp, x13 = self._states.popleft()
             sensitivity = self._sensitivities.popleft()
-            out = self.core.step(self.core.time_of(stamp), x13, sensitivity)
-            self._actuators.publish(ros_io.actuators_message(out.command, stamp))
-            self._reference.publish(ros_io.odometry_from_x13(out.reference, stamp))
-            self._gains.publish(ros_io.multiarray(out.gains, ros_io.GAIN_AXES))
+            t = self.core.time_of(stamp)
+            out = self.core.step(t, x13, sensitivity)
+            actuators_msg, reference_msg, gains_msg = self._msgs
+            self._actuators.publish(ros_io.actuators_message(out.command, stamp, actuators_msg))
+            if out.reference is not None:  # observers only: after the command
+                self._reference.publish(
+                    ros_io.odometry_from_x13(out.reference, stamp, reference_msg))
+                self._gains.publish(ros_io.multiarray(out.gains, ros_io.GAIN_AXES, gains_msg))
             for name in out.events:
-                self.event(name, stamp)
+                self.event(name, t, origin=CONTROLLER_ORIGIN)
 
 
 def main(args: list[str] | None = None) -> int:
-    return ros_io.run(lambda: AwpidNode(controller_core), args)
+    return ros_io.run(lambda: AwpidNode(PhaseCommandCore), args)
 
 
 if __name__ == "__main__":

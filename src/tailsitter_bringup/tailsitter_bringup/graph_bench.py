@@ -25,6 +25,7 @@ from .processes import NodeProcess, stop_all
 
 RING = (topics.SIM, topics.WNN_ID, topics.AWPID)
 DT_NS = 10_000_000
+_ZERO3 = np.zeros(3)
 _HOVER_X13 = np.array([0.0, 0.0, -10.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 
 
@@ -46,11 +47,14 @@ _CONSTANT = _Output(np.zeros(12), np.zeros(12), np.zeros((12, 4)), np.zeros(4), 
 class NullCore:
     """Plant, identifier and controller that do nothing (every node of the ring uses it)."""
 
-    dt_ns = DT_NS
+    period_s = DT_NS / NS_PER_S
     initial_command = np.zeros(4)
 
     def __init__(self, node) -> None:
         self.steps = int(node.param("steps", 1000))
+
+    def stamp_ns(self, k: int) -> int:
+        return k * DT_NS
 
     def true_x13(self):
         return _HOVER_X13
@@ -58,18 +62,22 @@ class NullCore:
     measured_x13 = true_x13
 
     def euler(self):
-        return np.zeros(3)
+        return _ZERO3
 
-    specific_force = euler
+    def imu(self):
+        return _ZERO3, _ZERO3
 
     def step(self, command):
-        return ()
+        return []
 
     def stop_reason(self):
         return None
 
     def update(self, u_prev, y12):
         return _CONSTANT
+
+    def new_events(self):
+        return []
 
     def time_of(self, stamp_ns: int) -> float:
         return stamp_ns / NS_PER_S

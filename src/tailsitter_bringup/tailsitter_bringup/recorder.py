@@ -46,7 +46,10 @@ class Recorder(GraphNode):
         chunk_size = self.param("chunk_size", DEFAULT_CHUNK_SIZE)
         flush_period_s = self.param("flush_period_s", 0.5)
         rows = topics.TOPICS
-        self.writer = BagWriter(output_dir, rows, chunk_size=chunk_size)
+        try:
+            self.writer = BagWriter(output_dir, rows, chunk_size=chunk_size)
+        except FileExistsError as exc:
+            raise ValueError(f"parameter output_dir: {exc}") from None
         self.latest_ns = 0
         self.received = 0
         for row in rows:

@@ -29,27 +29,69 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 
 from . import ros_io, topics
-from .frames import QUATERNION, RATES
+from .frames import QUATERNION, euler_from_quaternion
 
 PROGRESS_PERIOD_S = 1.0
 ACK_TIMEOUT_S = 2.0
 
 
 class SimCore(Protocol):
-    """What the node needs from the plant side (``tailsitter_sim.Simulator`` or a stand-in)."""
+    """What the node needs from the plant side (:class:`SimulatorCore` or a stand-in)."""
 
-    dt_ns: int  # step period, ns
+    period_s: float  # step period (1 / rate), s
     steps: int  # steps in the phase
     initial_command: np.ndarray
 
     def true_x13(self) -> np.ndarray: ...
     def measured_x13(self) -> np.ndarray: ...
     def euler(self) -> np.ndarray: ...
-    def specific_force(self) -> np.ndarray: ...
-    def step(self, command: np.ndarray) -> tuple[str, ...]:
-        """Advance one period holding ``command``; names of events (crash, touchdown)."""
+    def imu(self) -> tuple[np.ndarray, np.ndarray]:
+        """(gyro rad/s, specific force m/s^2) in base_link_frd."""
+    def step(self, command: np.ndarray) -> list[tuple[float, str, str]]:
+        """Advance one period holding ``command``; events as (t s, kind, detail)."""
     def stop_reason(self) -> str | None:
         """Why the phase must end now (e.g. "crash"), or None to go on."""
+
+
+class SimulatorCore:
+    """:class:`tailsitter_sim.Simulator` configured from the sim node's parameters.
+
+    Parameters: ``vehicle`` (name or path), the whole ``sim.*`` section (SimConfig),
+    ``initial_x13`` (13), ``initial_command`` (4, the resolved u(-1)), ``steps``, ``seed``.
+    """
+
+    def __init__(self, node: ros_io.GraphNode) -> None:
+        from .ros_params import declare_section
+        from .simulator import SimConfig, Simulator
+        config = declare_section(node, "sim", SimConfig)
+        self.sim = Simulator(node.param("vehicle", "vbat"), config, int(node.param("seed", 0)))
+        self.rate_hz = config.rate_hz
+        self.period_s = 1.0 / config.rate_hz
+        self.steps = int(node.required_param("steps"))
+        self.initial_command = np.array(node.required_param("initial_command"), dtype=np.float64)
+        self.sim.reset(np.array(node.required_param("initial_x13"), dtype=np.float64),
+                       self.initial_command)
+
+    def stamp_ns(self, k: int) -> int:
+        return ros_io.stamp_of_step(k, self.rate_hz)
+
+    def true_x13(self) -> np.ndarray:
+        return self.sim.x13
+
+    def measured_x13(self) -> np.ndarray:
+        return self.sim.measured_x13()
+
+    def euler(self) -> np.ndarray:
+        return euler_from_quaternion(self.sim.x13[QUATERNION])
+
+    def imu(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.sim.imu()
+
+    def step(self, command: np.ndarray) -> list[tuple[float, str, str]]:
+        return [(ev.t, ev.kind, ev.detail) for ev in self.sim.step(command)]
+
+    def stop_reason(self) -> str | None:
+        return "crash" if self.sim.crashed else None
 
 
 class SimNode(ros_io.GraphNode):
@@ -60,6 +102,7 @@ class SimNode(ros_io.GraphNode):
         self.lockstep_timeout_s = float(self.param("lockstep_timeout_s", 10.0))
         self._pub = {name: self.publisher(name) for name in
                      (topics.CLOCK, topics.STATE, topics.STATE_MEASURED, topics.EULER, topics.IMU)}
+        self._msgs = (ros_io.Odometry(), ros_io.Odometry(), ros_io.Vector3Stamped(), ros_io.Imu())
         self.subscription(topics.ACTUATORS, self._on_actuators)
         self.subscription(topics.EVENTS, self._on_event)
         self._ready_nodes: set[str] = set()
@@ -70,7 +113,6 @@ class SimNode(ros_io.GraphNode):
         self.held_command = np.array(self.core.initial_command, dtype=np.float64)
         self.answered_stamp: int | None = None  # stamp of the latest valid command
         self.late_commands = 0
-        self.rejected_inputs = 0
         self.events_seen: list[str] = []
         self.wall_start = 0.0
         self._last_progress = 0.0
@@ -97,26 +139,30 @@ class SimNode(ros_io.GraphNode):
         self.event("phase_start", 0, realtime=self.realtime, steps=self.core.steps)
         self._publish_step()
         if self.realtime:
-            self.create_timer(self.core.dt_ns / ros_io.NS_PER_S, self._tick, clock=self._steady)
+            self.create_timer(self.core.period_s, self._tick, clock=self._steady)
 
     # --- one step ---------------------------------------------------------------------------
     def _publish_step(self) -> None:
-        t_ns = self.t_ns = self.k * self.core.dt_ns
-        x_true = self.core.true_x13()
+        """Publish step k: the measured state first (it starts the identifier and the
+        controller), then what only observers (recorder, ros2 CLI) read."""
+        t_ns = self.t_ns = self.core.stamp_ns(self.k)
         x_meas = self.core.measured_x13()
-        self._pub[topics.CLOCK].publish(ros_io.clock_message(t_ns))
-        self._pub[topics.STATE].publish(ros_io.odometry_from_x13(x_true, t_ns))
-        self._pub[topics.STATE_MEASURED].publish(ros_io.odometry_from_x13(x_meas, t_ns))
-        self._pub[topics.EULER].publish(ros_io.euler_message(self.core.euler(), t_ns))
-        self._pub[topics.IMU].publish(ros_io.imu_message(
-            x_true[QUATERNION], x_meas[RATES], self.core.specific_force(), t_ns))
+        msgs = self._msgs
+        pub = self._pub
+        pub[topics.STATE_MEASURED].publish(ros_io.odometry_from_x13(x_meas, t_ns, msgs[0]))
         self.awaiting_since = time.monotonic()
+        pub[topics.CLOCK].publish(ros_io.clock_message(t_ns))
+        pub[topics.STATE].publish(ros_io.odometry_from_x13(self.core.true_x13(), t_ns, msgs[1]))
+        pub[topics.EULER].publish(ros_io.euler_message(self.core.euler(), t_ns, msgs[2]))
+        gyro, specific_force = self.core.imu()
+        pub[topics.IMU].publish(
+            ros_io.imu_message(x_meas[QUATERNION], gyro, specific_force, t_ns, msgs[3]))
 
     def _advance(self, command: np.ndarray) -> None:
         """Apply ``command`` over [t_k, t_k+1); publish step k+1 or end the phase."""
-        for name in self.core.step(command):
-            self.events_seen.append(name)
-            self.event(name, self.t_ns)
+        for t_s, kind, detail in self.core.step(command):
+            self.events_seen.append(kind)
+            self.event(kind, t_s, detail=detail)
         self.k += 1
         reason = "duration" if self.k >= self.core.steps else self.core.stop_reason()
         if reason is not None:
@@ -127,24 +173,14 @@ class SimNode(ros_io.GraphNode):
     def _on_actuators(self, msg) -> None:
         if not self.started or self.finished.done():
             return
-        stamp = ros_io.stamp_ns(msg.header.stamp)
-        try:
-            command = ros_io.command_from_actuators(msg)
-        except ValueError as exc:
-            return self._reject(stamp, str(exc))
-        if not np.all(np.isfinite(command)):
-            return self._reject(stamp, f"non-finite command {command.tolist()}")
+        stamp, command = self.accepted_command(msg)
+        if command is None:
+            return
         if self.realtime:
             self.held_command, self.answered_stamp = command, stamp
         elif stamp == self.t_ns:
             self.awaiting_since = None
             self._advance(command)
-
-    def _reject(self, stamp: int, why: str) -> None:
-        self.rejected_inputs += 1
-        self.event("rejected_input", stamp, topic=topics.ACTUATORS, reason=why,
-                   count=self.rejected_inputs)
-        self.get_logger().warning(f"rejected actuator command stamped {stamp} ns: {why}")
 
     def _tick(self) -> None:
         """Real-time step: ZOH of the latest valid command, late if it does not answer t_k."""
@@ -164,15 +200,18 @@ class SimNode(ros_io.GraphNode):
             print("progress " + json.dumps(self._summary()), flush=True)
         if (not self.realtime and self.awaiting_since is not None
                 and now - self.awaiting_since > self.lockstep_timeout_s):
-            self.event("lockstep_timeout", self.t_ns, waited_s=self.lockstep_timeout_s)
+            self.event("lockstep_timeout", self._t_s(), waited_s=self.lockstep_timeout_s)
             print(f"sim: lockstep timeout: no actuator command stamped {self.t_ns} ns "
                   f"(t = {self.t_ns / ros_io.NS_PER_S:.3f} s) within {self.lockstep_timeout_s} s",
                   file=sys.stderr, flush=True)
             self._finish_run(1, "lockstep_timeout")
 
+    def _t_s(self) -> float:
+        return self.k * self.core.period_s
+
     def _summary(self) -> dict:
         wall = max(time.monotonic() - self.wall_start, 1e-9)
-        sim_time = self.k * self.core.dt_ns / ros_io.NS_PER_S
+        sim_time = self.k * self.core.period_s
         return {"steps": self.k, "sim_time_s": sim_time, "wall_time_s": wall,
                 "real_time_factor": sim_time / wall, "late_commands": self.late_commands,
                 "rejected_inputs": self.rejected_inputs}
@@ -182,15 +221,15 @@ class SimNode(ros_io.GraphNode):
 
     def _finish_run(self, code: int, reason: str) -> None:
         summary = {**self._summary(), "reason": reason, "events": self.events_seen}
-        self.event("phase_end", self.t_ns, **summary)
-        for pub in [*self._pub.values(), self._events]:
+        self.event("phase_end", self._t_s(), **summary)
+        for pub in [*self._pub.values(), self._events]:  # reliable: let every reader have it
             pub.wait_for_all_acked(ros_io.duration(ACK_TIMEOUT_S))
         print("result " + json.dumps(summary), flush=True)
         self.end(code)
 
 
 def main(args: list[str] | None = None) -> int:
-    return ros_io.run(lambda: SimNode(simulator_core), args)
+    return ros_io.run(lambda: SimNode(SimulatorCore), args)
 
 
 if __name__ == "__main__":

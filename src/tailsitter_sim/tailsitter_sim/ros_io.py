@@ -84,6 +84,16 @@ def stamp_ns(stamp: Time) -> int:
     return stamp.sec * NS_PER_S + stamp.nanosec
 
 
+def stamp_of_step(k: int, rate_hz: float) -> int:
+    """Stamp (ns) of step k: round(k / rate_hz * 1e9); :func:`step_time` inverts it exactly."""
+    return round(k * NS_PER_S / rate_hz)
+
+
+def step_time(stamp_ns: int, rate_hz: float) -> float:
+    """The simulator's time of the step stamped ``stamp_ns``: k / rate_hz, as Simulator.t."""
+    return round(stamp_ns * rate_hz / NS_PER_S) / rate_hz
+
+
 def duration(seconds: float):
     from rclpy.duration import Duration
     return Duration(nanoseconds=int(seconds * NS_PER_S))
@@ -95,10 +105,14 @@ def clock_message(t_ns: int) -> Clock:
 
 # --- state ------------------------------------------------------------------------------------
 
-def odometry_from_x13(x13: np.ndarray, t_ns: int) -> Odometry:
-    """x13 = [pn pe pd u v w e0 e1 e2 e3 p q r] -> Odometry stamped ``t_ns`` (exact)."""
-    x = [float(v) for v in x13]
-    msg = Odometry()
+def odometry_from_x13(x13: np.ndarray, t_ns: int, out: Odometry | None = None) -> Odometry:
+    """x13 = [pn pe pd u v w e0 e1 e2 e3 p q r] -> Odometry stamped ``t_ns`` (exact).
+
+    ``out``: a message to fill instead of a new one (publishers serialize on publish, so a
+    node may reuse one message per topic; building an Odometry costs about 0.1 ms).
+    """
+    x = x13.tolist() if isinstance(x13, np.ndarray) else [float(v) for v in x13]
+    msg = Odometry() if out is None else out
     msg.header.stamp = to_stamp(t_ns)
     msg.header.frame_id = topics.WORLD_FRAME
     msg.child_frame_id = topics.BODY_FRAME
@@ -118,18 +132,19 @@ def x13_from_odometry(msg: Odometry) -> np.ndarray:
     return np.array([p.x, p.y, p.z, v.x, v.y, v.z, q.w, q.x, q.y, q.z, w.x, w.y, w.z])
 
 
-def euler_message(euler: np.ndarray, t_ns: int) -> Vector3Stamped:
+def euler_message(euler: np.ndarray, t_ns: int, out: Vector3Stamped | None = None) -> Vector3Stamped:
     """(phi, theta, psi) in rad, ZYX, of ``base_link_frd`` in ``map_ned``."""
-    msg = Vector3Stamped()
+    msg = Vector3Stamped() if out is None else out
     msg.header.stamp = to_stamp(t_ns)
     msg.header.frame_id = topics.WORLD_FRAME
     msg.vector.x, msg.vector.y, msg.vector.z = (float(v) for v in euler)
     return msg
 
 
-def imu_message(e: np.ndarray, rates: np.ndarray, specific_force: np.ndarray, t_ns: int) -> Imu:
+def imu_message(e: np.ndarray, rates: np.ndarray, specific_force: np.ndarray, t_ns: int,
+                out: Imu | None = None) -> Imu:
     """Attitude ``e`` (e0..e3), body rates (rad/s) and specific force (m/s^2), base_link_frd."""
-    msg = Imu()
+    msg = Imu() if out is None else out
     msg.header.stamp = to_stamp(t_ns)
     msg.header.frame_id = topics.BODY_FRAME
     o = msg.orientation
@@ -142,9 +157,9 @@ def imu_message(e: np.ndarray, rates: np.ndarray, specific_force: np.ndarray, t_
 
 # --- actuators --------------------------------------------------------------------------------
 
-def actuators_message(command: np.ndarray, t_ns: int) -> JointState:
+def actuators_message(command: np.ndarray, t_ns: int, out: JointState | None = None) -> JointState:
     """delta = [delta_a delta_e delta_t delta_r] answering the state stamped ``t_ns``."""
-    msg = JointState()
+    msg = JointState() if out is None else out
     msg.header.stamp = to_stamp(t_ns)
     msg.name = list(INPUT_NAMES)
     msg.position = array.array("d", np.asarray(command, dtype=np.float64).tobytes())
@@ -167,18 +182,22 @@ def command_from_actuators(msg: JointState) -> np.ndarray:
 
 # --- arrays -----------------------------------------------------------------------------------
 
-def multiarray(values: np.ndarray, axes: Sequence[tuple[str, Sequence[str]]]) -> Float64MultiArray:
-    """Row-major Float64MultiArray with one labelled dimension ``axis=names`` per axis."""
+def multiarray(values: np.ndarray, axes: Sequence[tuple[str, Sequence[str]]],
+               out: Float64MultiArray | None = None) -> Float64MultiArray:
+    """Row-major Float64MultiArray with one labelled dimension ``axis=names`` per axis
+    (``out``: a message made by this function for the same axes, refilled)."""
     values = np.ascontiguousarray(values, dtype=np.float64)
     shape = tuple(len(names) for _, names in axes)
     if values.shape != shape:
         raise ValueError(f"array of shape {values.shape} does not match labelled axes {shape}")
-    msg = Float64MultiArray()
-    stride = int(np.prod(shape))
-    for axis, names in axes:
-        msg.layout.dim.append(MultiArrayDimension(label=f"{axis}={','.join(names)}",
-                                                  size=len(names), stride=stride))
-        stride //= len(names)
+    msg = out
+    if msg is None:
+        msg = Float64MultiArray()
+        stride = int(np.prod(shape))
+        for axis, names in axes:
+            msg.layout.dim.append(MultiArrayDimension(label=f"{axis}={','.join(names)}",
+                                                      size=len(names), stride=stride))
+            stride //= len(names)
     msg.data = array.array("d", values.tobytes())
     return msg
 
@@ -196,9 +215,10 @@ GAIN_AXES = (("channel", INPUT_NAMES), ("gain", GAIN_NAMES))
 
 # --- events -----------------------------------------------------------------------------------
 
-def event_message(kind: str, node: str, t_ns: int | None, **detail) -> String:
-    """One JSON event: ``kind`` (ready, phase_start, phase_end, rejected_input, ...)."""
-    body = {"kind": kind, "node": node, "t": None if t_ns is None else t_ns / NS_PER_S, **detail}
+def event_message(kind: str, node: str, t_s: float | None, **detail) -> String:
+    """One JSON event: ``kind`` (ready, phase_start, phase_end, rejected_input, ...) at sim
+    time ``t_s`` (s, exact float; None before the clock starts)."""
+    body = {"kind": kind, "node": node, "t": t_s, **detail}
     return String(data=json.dumps(body, sort_keys=True))
 
 
@@ -221,6 +241,7 @@ class GraphNode(Node):
         super().__init__(name, automatically_declare_parameters_from_overrides=True, **kwargs)
         self.graph_nodes = tuple(self.param("graph_nodes", list(topics.GRAPH_NODES)))
         self.finished = Future()
+        self.rejected_inputs = 0
         self.ready = False
         self._endpoints: dict[tuple[str, str], object] = {}
         self._events = self.publisher(topics.EVENTS)
@@ -246,8 +267,32 @@ class GraphNode(Node):
         self._endpoints[("sub", topic_name)] = sub
         return sub
 
-    def event(self, kind: str, t_ns: int | None = None, **detail) -> None:
-        self._events.publish(event_message(kind, self.get_name(), t_ns, **detail))
+    def accepted_command(self, msg) -> tuple[int, np.ndarray | None]:
+        """(stamp ns, command) of an actuators message; command None when it is rejected
+        (bad names or non-finite values: counted, a ``rejected_input`` event, a warning)."""
+        stamp = stamp_ns(msg.header.stamp)
+        try:
+            command = command_from_actuators(msg)
+        except ValueError as exc:
+            why = str(exc)
+        else:
+            if np.all(np.isfinite(command)):
+                return stamp, command
+            why = f"non-finite command {command.tolist()}"
+        self.rejected_inputs += 1
+        self.event("rejected_input", stamp / NS_PER_S, topic=topics.ACTUATORS, reason=why,
+                   count=self.rejected_inputs)
+        self.get_logger().warning(f"rejected actuator command stamped {stamp} ns: {why}")
+        return stamp, None
+
+    def event(self, kind: str, t_s: float | None = None, **detail) -> None:
+        self._events.publish(event_message(kind, self.get_name(), t_s, **detail))
+
+    def required_param(self, name: str):
+        """Value of a parameter that has no default; ValueError naming it when missing."""
+        if not self.has_parameter(name):
+            raise ValueError(f"parameter {name!r} is required (set it in the params file)")
+        return self.get_parameter(name).value
 
     def start_ready_check(self, period_s: float = 0.02) -> None:
         """Poll matching on a wall-clock timer until :meth:`unmatched` is empty, then

@@ -33,6 +33,48 @@ class IdentifierCore(Protocol):
     def update(self, u_prev: np.ndarray, y12: np.ndarray):
         """-> object with ``y_hat`` (12,), ``error`` (12,), ``sensitivity`` (12, 4)."""
 
+    def new_events(self) -> list[str]:
+        """Events since the last call (e.g. ``identifier_guard:wnn``)."""
+
+
+class IdentifiersCore:
+    """Every identifier of the phase, as the in-process runner runs them; ``drive`` answers.
+
+    Parameters: ``identifiers.drive`` and the whole ``identifiers.run.<name>.*`` section of
+    each identifier (WNNConfig / RLSConfig), ``initial_command`` (4), ``seed``.
+    """
+
+    def __init__(self, node: ros_io.GraphNode) -> None:
+        from tailsitter_sim.ros_params import declare_section
+
+        from .factory import CONFIG_MODELS, make_identifier
+        seed = int(node.param("seed", 0))
+        self.drive = node.required_param("identifiers.drive")
+        names = sorted({key.split(".")[0] for key in node.get_parameters_by_prefix("identifiers.run")})
+        unknown = [n for n in names if n not in CONFIG_MODELS]
+        if unknown or self.drive not in names:
+            raise ValueError(f"identifiers.run: {names} must name known identifiers "
+                             f"{sorted(CONFIG_MODELS)} and include drive {self.drive!r}")
+        self.identifiers = {
+            name: make_identifier(name, declare_section(node, f"identifiers.run.{name}",
+                                                        CONFIG_MODELS[name]), seed)
+            for name in names}
+        self.initial_command = np.array(node.required_param("initial_command"), dtype=np.float64)
+        self._trips = {name: 0 for name in names}
+
+    def update(self, u_prev: np.ndarray, y12: np.ndarray):
+        outputs = {name: identifier.update(u_prev, y12)
+                   for name, identifier in self.identifiers.items()}
+        return outputs[self.drive]
+
+    def new_events(self) -> list[str]:
+        events = []
+        for name, identifier in self.identifiers.items():
+            if identifier.guard_trips > self._trips[name]:
+                self._trips[name] = identifier.guard_trips
+                events.append(f"identifier_guard:{name}")
+        return events
+
 
 class WnnIdNode(ros_io.GraphNode):
     def __init__(self, make_core: Callable[[ros_io.GraphNode], IdentifierCore]) -> None:
@@ -42,32 +84,24 @@ class WnnIdNode(ros_io.GraphNode):
         self._estimate = self.publisher(topics.WNN_ESTIMATE)
         self._sensitivity = self.publisher(topics.WNN_SENSITIVITY)
         self._error = self.publisher(topics.WNN_ERROR)
+        self._msgs = (ros_io.multiarray(np.zeros((12, 4)), ros_io.SENSITIVITY_AXES),
+                      ros_io.Odometry(), ros_io.multiarray(np.zeros(12), ros_io.ERROR_AXES))
         self.subscription(topics.STATE_MEASURED, self._on_state)
         self.subscription(topics.ACTUATORS, self._on_actuators)
         self._states: collections.deque = collections.deque()
         self._commands: dict[int, np.ndarray] = {}
         self._previous_stamp: int | None = None  # stamp of the last state answered
         self._latest_command = np.array(self.core.initial_command, dtype=np.float64)
-        self.rejected_inputs = 0
         self.start_ready_check()
 
     def _on_actuators(self, msg) -> None:
-        stamp = ros_io.stamp_ns(msg.header.stamp)
-        try:
-            command = ros_io.command_from_actuators(msg)
-        except ValueError as exc:
-            return self._reject(stamp, str(exc))
-        if not np.all(np.isfinite(command)):
-            return self._reject(stamp, f"non-finite command {command.tolist()}")
+        stamp, command = self.accepted_command(msg)
+        if command is None:
+            return
         self._latest_command = command
         if not self.realtime:
             self._commands.setdefault(stamp, command)
             self._drain()
-
-    def _reject(self, stamp: int, why: str) -> None:
-        self.rejected_inputs += 1
-        self.event("rejected_input", stamp, topic=topics.ACTUATORS, reason=why,
-                   count=self.rejected_inputs)
 
     def _on_state(self, msg) -> None:
         self._states.append((ros_io.stamp_ns(msg.header.stamp), ros_io.x13_from_odometry(msg)))
@@ -88,14 +122,20 @@ class WnnIdNode(ros_io.GraphNode):
             self._answer(stamp, u_prev, x13)
 
     def _answer(self, stamp: int, u_prev: np.ndarray, x13: np.ndarray) -> None:
+        """Sensitivity first (the controller waits for it), then what observers read."""
         out = self.core.update(u_prev, state12_from_x13(x13))
-        self._estimate.publish(ros_io.odometry_from_x13(x13_from_state12(out.y_hat), stamp))
-        self._sensitivity.publish(ros_io.multiarray(out.sensitivity, ros_io.SENSITIVITY_AXES))
-        self._error.publish(ros_io.multiarray(out.error, ros_io.ERROR_AXES))
+        sensitivity_msg, estimate_msg, error_msg = self._msgs
+        self._sensitivity.publish(
+            ros_io.multiarray(out.sensitivity, ros_io.SENSITIVITY_AXES, sensitivity_msg))
+        self._estimate.publish(
+            ros_io.odometry_from_x13(x13_from_state12(out.y_hat), stamp, estimate_msg))
+        self._error.publish(ros_io.multiarray(out.error, ros_io.ERROR_AXES, error_msg))
+        for kind in self.core.new_events():
+            self.event(kind, stamp / ros_io.NS_PER_S)
 
 
 def main(args: list[str] | None = None) -> int:
-    return ros_io.run(lambda: WnnIdNode(identifier_core), args)
+    return ros_io.run(lambda: WnnIdNode(IdentifiersCore), args)
 
 
 if __name__ == "__main__":
