@@ -56,6 +56,10 @@ class IdentificationLog:
         return rms_after_warmup(self.t, y, np.broadcast_to(y[0], y.shape), warmup_s)
 
 
+def _cell(value: float) -> str:
+    return f"{value:9.4f}" if value >= 1e-3 or value == 0.0 else f"{value:9.1e}"
+
+
 def format_table(rms: dict[str, dict[str, float]], context: dict[str, dict[str, float]] | None = None) -> str:
     """Fixed-width table: one row per identifier (then context rows), one column per state,
     and the paper's Table 7 "Figure 8" row under phi, theta, psi."""
@@ -64,7 +68,7 @@ def format_table(rms: dict[str, dict[str, float]], context: dict[str, dict[str, 
     width = max(len(name) for name in [*rows, "paper Table 7 (Fig. 8)"]) + 2
     lines = ["".ljust(width) + "".join(f"{s:>9}" for s in STATE_NAMES)]
     for name, values in rows.items():
-        lines.append(name.ljust(width) + "".join(f"{values[s]:9.4f}" for s in STATE_NAMES))
+        lines.append(name.ljust(width) + "".join(_cell(values[s]) for s in STATE_NAMES))
     paper = "".join(f"{PAPER_TABLE7_FIGURE8[s]:9.3f}" if s in PAPER_TABLE7_FIGURE8 else f"{'':>9}" for s in STATE_NAMES)
     lines.append("paper Table 7 (Fig. 8)".ljust(width) + paper)
     return "\n".join(lines)
