@@ -16,6 +16,13 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 TYPESTORE = get_typestore(Stores.ROS2_KILTED)
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+#: The figures of a run with every project topic (tailsitter_bringup.figures).
+EXPECTED_FIGURES = {
+    *(f"identification_{g}.png" for g in ("position", "velocity", "rates", "attitude")),
+    *(f"tracking_{g}.png" for g in ("position", "velocity", "rates", "attitude")),
+    "tracking_airspeed_altitude.png", "gains.png", "actuators.png", "trajectory_3d.png",
+}
 INFINITE = QosTime(2147483647, 4294967295)
 
 

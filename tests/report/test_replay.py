@@ -9,6 +9,7 @@ import time
 
 import pytest
 from bagfactory import TYPESTORE, qos
+from replay_harness import replay_and_listen
 
 from tailsitter_bringup.bagread import BagError
 from tailsitter_bringup.replay import ReplayOptions, qos_profile, replay
@@ -29,11 +30,9 @@ def _same_content(received: list[bytes], recorded, topic) -> bool:
 
 @pytest.mark.ros
 def test_replay_delivers_every_message_in_order_at_about_the_rate(short_bag):
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-    from rclpy.serialization import deserialize_message
     from nav_msgs.msg import Odometry
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+    from rclpy.serialization import deserialize_message
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import Float64MultiArray, String
 
@@ -41,39 +40,14 @@ def test_replay_delivers_every_message_in_order_at_about_the_rate(short_bag):
     types = {"/tailsitter/state": Odometry, "/tailsitter/awpid/gains": Float64MultiArray,
              "/tailsitter/events": String, "/clock": Clock}
     received: dict[str, list[tuple[float, bytes]]] = {t: [] for t in types}
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    proc = None
-    try:
-        node = rclpy.create_node("replay_test_listener", context=context)
-        for topic, typ in types.items():
-            node.create_subscription(
-                typ, topic, lambda raw, topic=topic: received[topic].append((time.monotonic(), raw)),
-                QoSProfile(depth=100), raw=True,
-            )
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(node)
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "tailsitter_bringup.replay", str(bag), "--rate", str(RATE),
-             "--wait-for-subscribers"],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        )
-        deadline = time.monotonic() + 60.0
-        graph_qos = None
-        while proc.poll() is None and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.01)
-            if graph_qos is None and node.get_publishers_info_by_topic("/tailsitter/events"):
-                graph_qos = node.get_publishers_info_by_topic("/tailsitter/events")[0].qos_profile
-        drain_until = time.monotonic() + 1.0
-        while time.monotonic() < drain_until:
-            executor.spin_once(timeout_sec=0.01)
-        assert proc.poll() == 0, proc.communicate(timeout=5)
-        node.destroy_node()
-    finally:
-        if proc is not None and proc.poll() is None:
-            proc.kill()
-            proc.wait(timeout=10)
-        context.try_shutdown()
+    graph_qos = []
+
+    def read_graph(node):
+        if not graph_qos:
+            graph_qos.extend(i.qos_profile for i in node.get_publishers_info_by_topic("/tailsitter/events"))
+
+    replay_and_listen(bag, ["--rate", str(RATE), "--wait-for-subscribers"], types,
+                      lambda topic, raw: received[topic].append((time.monotonic(), raw)), read_graph)
 
     for topic in ("/tailsitter/state", "/tailsitter/awpid/gains", "/tailsitter/events"):
         assert _same_content([raw for _, raw in received[topic]], recorded, topic), topic
@@ -84,8 +58,8 @@ def test_replay_delivers_every_message_in_order_at_about_the_rate(short_bag):
                 for c in (deserialize_message(raw, Clock) for _, raw in received["/clock"])]
     assert clock_ns == sorted({m.t_ns for m in recorded}), "one /clock per recorded log time, in order"
     # recorded QoS offered again (durability transient_local on events)
-    assert graph_qos is not None and graph_qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
-    assert graph_qos.reliability == ReliabilityPolicy.RELIABLE
+    assert graph_qos and graph_qos[0].durability == DurabilityPolicy.TRANSIENT_LOCAL
+    assert graph_qos[0].reliability == ReliabilityPolicy.RELIABLE
     # paced: 1.95 s of recording at RATE; generous sanity bound only (timings belong in benchmarks)
     state_wall = [w for w, _ in received["/tailsitter/state"]]
     expected = 1.95 / RATE

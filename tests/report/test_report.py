@@ -1,6 +1,7 @@
 """report: from a run folder alone, every figure and table, RMS values equal to metrics.json."""
 from __future__ import annotations
 
+import copy
 import json
 import math
 import subprocess
@@ -8,13 +9,13 @@ import sys
 
 import numpy as np
 import pytest
+from bagfactory import EXPECTED_FIGURES, PNG_MAGIC, write_run
 
 from tailsitter_bringup.config import load_phase
 from tailsitter_bringup.metrics import FlightRecord, compute_metrics, write_metrics
-from tailsitter_bringup.report import PAPER_TABLE7, make_report
+from tailsitter_bringup.report import PAPER_TABLE7, main, make_report, rms_mismatches
 from tailsitter_sim.frames import x13_from_state12
 
-from test_figures import EXPECTED
 
 WARMUP_S = 0.5  # the synthetic run lasts 2 s
 
@@ -37,56 +38,62 @@ def _run_folder(synthetic_run):
     return json.loads((synthetic_run.path / "metrics.json").read_text())
 
 
-def test_report_has_every_figure_and_table_and_the_runs_rms(synthetic_run, tmp_path):
-    recorded = _run_folder(synthetic_run)
-    report = make_report(synthetic_run.path, tmp_path / "out", progress=False)
+@pytest.fixture(scope="module")
+def synthetic_report(tmp_path_factory):
+    """One report of one synthetic run folder (figures take seconds: made once per module)."""
+    run = write_run(tmp_path_factory.mktemp("report") / "run")
+    recorded = _run_folder(run)
+    return run, recorded, make_report(run.path, run.path.parent / "out", progress=False)
+
+
+def test_report_has_every_figure_and_table_and_the_runs_rms(synthetic_report):
+    synthetic_run, recorded, report = synthetic_report
     assert report.mismatches == []
-    for table in ("tracking_rms",):
-        assert report.metrics[table].keys() == recorded[table].keys()
-        for key, value in recorded[table].items():
-            assert math.isclose(report.metrics[table][key], value, rel_tol=1e-9), key
+    assert report.metrics["tracking_rms"].keys() == recorded["tracking_rms"].keys()
+    for key, value in recorded["tracking_rms"].items():
+        assert math.isclose(report.metrics["tracking_rms"][key], value, rel_tol=1e-9), key
     for key, value in recorded["identification_rms"]["wnn"].items():
         assert math.isclose(report.metrics["identification_rms"]["wnn"][key], value, rel_tol=1e-9), key
     assert report.metrics["verdict"] == recorded["verdict"]
 
     text = report.path.read_text()
-    assert {f.path.name for f in report.figures} == EXPECTED
+    assert {f.path.name for f in report.figures} == EXPECTED_FIGURES
     for f in report.figures:
-        assert f"]({f.path.name})" in text and f.path.is_file()
+        assert f"]({f.path.name})" in text and f.path.read_bytes()[:8] == PNG_MAGIC
     for criterion in recorded["criteria"]:
         assert f"| {criterion['name']} |" in text
     for paper in (p for p in PAPER_TABLE7 if p.phase == "cruise"):
         assert f"| {paper.key} | rad | {recorded['tracking_rms'][paper.key]:.4g} | {paper.rms:.3f} " in text
     assert f"**Verdict: {recorded['verdict']}**" in text
+    assert "Every RMS value recomputed from the bag equals the run's metrics.json" in text
     assert "rejected_input" in text
 
 
-def test_a_different_metrics_json_is_reported(synthetic_run, tmp_path):
-    recorded = _run_folder(synthetic_run)
-    recorded["tracking_rms"]["pn"] *= 1.001
-    (synthetic_run.path / "metrics.json").write_text(json.dumps(recorded))
-    report = make_report(synthetic_run.path, tmp_path / "out", progress=False)
-    assert report.mismatches == ["tracking_rms.pn"]
-    assert "**Differs from metrics.json:** tracking_rms.pn" in report.path.read_text()
+def test_a_different_metrics_json_is_named(synthetic_report):
+    _, recorded, report = synthetic_report
+    changed = copy.deepcopy(recorded)
+    changed["tracking_rms"]["pn"] *= 1.001
+    changed["identification_rms"]["wnn"]["theta"] = None
+    assert rms_mismatches(report.metrics, changed) == ["tracking_rms.pn", "identification_rms.wnn.theta"]
+    assert rms_mismatches(report.metrics, recorded) == []
 
 
-def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "tailsitter_bringup.report", *map(str, args)],
-                          capture_output=True, text=True, timeout=120)
-
-
-@pytest.mark.parametrize("breakage", ["missing_folder", "no_config", "bad_metrics", "bad_config"])
-def test_bad_run_folder_exits_2_naming_it(synthetic_run, breakage):
+@pytest.mark.parametrize("breakage", ["no_config", "bad_metrics", "bad_config"])
+def test_bad_run_folder_is_rejected_naming_it(synthetic_run, breakage, capsys):
     _run_folder(synthetic_run)
     run_dir = synthetic_run.path
-    if breakage == "missing_folder":
-        run_dir = run_dir.parent / "nope"
-    elif breakage == "no_config":
+    if breakage == "no_config":
         (run_dir / "config.yaml").unlink()
     elif breakage == "bad_metrics":
         (run_dir / "metrics.json").write_text("{not json")
     else:
         (run_dir / "config.yaml").write_text("phase: cruise\nbogus_key: 1\n")
-    result = _cli(run_dir, "--no-progress")
-    assert result.returncode == 2, result.stderr
-    assert str(run_dir) in result.stderr
+    assert main([str(run_dir), "--no-progress"]) == 2
+    assert str(run_dir) in capsys.readouterr().err
+
+
+def test_missing_run_folder_exits_2(tmp_path):
+    result = subprocess.run([sys.executable, "-m", "tailsitter_bringup.report", str(tmp_path / "nope")],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2
+    assert str(tmp_path / "nope") in result.stderr

@@ -73,7 +73,6 @@ def _finish(fig, axes: Sequence, events: Sequence[Event], title: str, path: Path
     axes[-1].set_xlabel("time [s]")
     axes[0].set_title(title)
     axes[0].legend(loc="best", fontsize=8)
-    fig.tight_layout()
     fig.savefig(path, dpi=DPI)
     plt.close(fig)
     return path
@@ -83,7 +82,7 @@ def _time_plot(path: Path, title: str, names: Sequence[str], curves: Sequence[tu
                events: Sequence[Event]) -> Path:
     """One subplot per name; ``curves`` are (legend label, series, plot kwargs)."""
     fig, axes = plt.subplots(len(names), 1, sharex=True, figsize=(7.5, 2.1 * len(names) + 0.6),
-                             squeeze=False)
+                             squeeze=False, layout="constrained")
     axes = list(axes[:, 0])
     for ax, name in zip(axes, names):
         for label, series, style in curves:
@@ -143,7 +142,7 @@ def gains_figure(run: RunData, out: Path) -> list[Figure]:
     gains = run.gains
     if gains is None:
         return []
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7.5, 6.9))
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7.5, 6.9), layout="constrained")
     for ax, (k, gain) in zip(axes, enumerate(("kp", "ki", "kd"))):
         for j, label in enumerate(gains.labels[k::3]):
             ax.plot(gains.t, gains.values[:, 3 * j + k], label=label.split(".")[0])
@@ -159,7 +158,7 @@ def actuators_figure(run: RunData, out: Path, limits: dict[str, tuple[float, flo
     if act is None:
         return []
     fig, axes = plt.subplots(len(act.labels), 1, sharex=True, figsize=(7.5, 2.0 * len(act.labels) + 0.6),
-                             squeeze=False)
+                             squeeze=False, layout="constrained")
     axes = list(axes[:, 0])
     for ax, name in zip(axes, act.labels):
         ax.step(act.t, act.column(name), where="post", color="k", lw=1.0, label="command")
@@ -174,7 +173,7 @@ def actuators_figure(run: RunData, out: Path, limits: dict[str, tuple[float, flo
 
 def trajectory_figure(run: RunData, out: Path) -> list[Figure]:
     """3-D trajectory (north, east, altitude), with the reference path when recorded."""
-    fig = plt.figure(figsize=(7.0, 6.0))
+    fig = plt.figure(figsize=(7.0, 6.0), layout="constrained")
     ax = fig.add_subplot(projection="3d")
     x = run.state.values
     ax.plot(x[:, 0], x[:, 1], -x[:, 2], color="k", lw=1.2, label="flown")
@@ -188,7 +187,6 @@ def trajectory_figure(run: RunData, out: Path) -> list[Figure]:
     ax.set_zlabel("altitude $h$ [m]")
     ax.set_title("3-D trajectory")
     ax.legend(loc="best", fontsize=8)
-    fig.tight_layout()
     path = out / "trajectory_3d.png"
     fig.savefig(path, dpi=DPI)
     plt.close(fig)

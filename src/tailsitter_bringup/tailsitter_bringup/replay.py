@@ -154,8 +154,9 @@ class _Player:
             self._clock_pub = node.create_publisher(Clock, CLOCK_TOPIC, QoSProfile(depth=1))
 
     def wait_for_subscribers(self) -> None:
-        """Block until every publisher has at least one matched subscription (or stop)."""
-        pubs = list(self.publishers.values()) + ([self._clock_pub] if self._clock_pub else [])
+        """Block until every replayed topic has a matched subscription (or stop); the generated
+        /clock is not waited for."""
+        pubs = list(self.publishers.values())
         while not self._stop.is_set() and any(p.get_subscription_count() == 0 for p in pubs):
             self._stop.wait(0.05)
 

@@ -1,0 +1,66 @@
+"""Replay and report on a real short recording of the ROS graph (recorder, sim, wnn_id, awpid)."""
+from __future__ import annotations
+
+import math
+
+import pytest
+from bagfactory import EXPECTED_FIGURES, PNG_MAGIC
+from replay_harness import replay_and_listen
+
+from tailsitter_bringup.bagread import iter_raw, open_bag
+from tailsitter_bringup.config import load_phase
+from tailsitter_bringup.orchestrator import run_graph
+from tailsitter_bringup.report import make_report
+from tailsitter_sim import topics
+
+
+pytestmark = pytest.mark.ros
+DURATION_S = 1.5
+
+
+@pytest.fixture(scope="module")
+def recorded_cruise(tmp_path_factory):
+    """A 1.5 s lockstep cruise run through the graph (its processes are stopped by run_graph)."""
+    cfg = load_phase("cruise", overrides={"duration_s": DURATION_S,
+                                          "criteria": {"identification_warmup_s": 0.5}})
+    out = tmp_path_factory.mktemp("graph") / "cruise"
+    result = run_graph(cfg, out_dir=out, seed=0, handle_signals=False)
+    assert result.metrics is not None, result.error
+    return out, result.metrics
+
+
+def test_report_of_a_recorded_run_equals_its_metrics(recorded_cruise, tmp_path):
+    run_dir, metrics = recorded_cruise
+    report = make_report(run_dir, tmp_path / "report", progress=False)
+    assert report.mismatches == []
+    for key, value in metrics["tracking_rms"].items():
+        assert math.isclose(report.metrics["tracking_rms"][key], value, rel_tol=1e-9), key
+    for key, value in metrics["identification_rms"]["wnn"].items():
+        assert math.isclose(report.metrics["identification_rms"]["wnn"][key], value, rel_tol=1e-9), key
+    assert report.metrics["verdict"] == metrics["verdict"]
+    assert report.metrics["steps"] == metrics["steps"]
+    assert {f.path.name for f in report.figures} == EXPECTED_FIGURES
+    text = report.path.read_text()
+    assert all(f"]({f.path.name})" in text and f.path.read_bytes()[:8] == PNG_MAGIC
+               for f in report.figures)
+    assert all(f"| {c['name']} |" in text for c in metrics["criteria"])
+
+
+def test_replay_of_a_recorded_run_delivers_every_state_in_order(recorded_cruise):
+    from nav_msgs.msg import Odometry
+    from rclpy.serialization import deserialize_message
+
+    run_dir, _ = recorded_cruise
+    with open_bag(run_dir) as reader:
+        wanted = [c for c in reader.connections if c.topic == topics.STATE]
+        recorded_ns = [ns for _, ns, _ in iter_raw(reader, wanted)]
+    stamps: list[int] = []
+    replay_and_listen(run_dir, ["--rate", "3", "--topics", topics.STATE, "--wait-for-subscribers"],
+                      {topics.STATE: Odometry},
+                      lambda _, raw: stamps.append(_ns(deserialize_message(raw, Odometry).header.stamp)))
+    assert stamps == recorded_ns, "every recorded state, in order, with its recorded stamp"
+    assert len(stamps) >= DURATION_S * 100
+
+
+def _ns(stamp) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
