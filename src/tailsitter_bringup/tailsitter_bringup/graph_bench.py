@@ -1,10 +1,15 @@
-"""Transport ceiling of the lockstep graph: the bare three-process ring.
+"""Benchmarks of the ROS graph (not tests): transport ceiling, full graph, real-time jitter.
 
-The real ``sim``, ``wnn_id`` and ``awpid`` nodes (same topics, types, QoS, handshake and
-stepping code) with null cores that return constant arrays, so a step costs only the
-messages. ``bare_ring(steps)`` returns steps per second of wall time between the first and
-the last step (start-up excluded). ``tailsitter_bringup.bench`` prints it beside the full
-graph; run alone: ``python -m tailsitter_bringup.graph_bench [--steps N] [--executor E]``.
+- ``bare_ring(steps)``: the real ``sim``, ``wnn_id`` and ``awpid`` nodes (same topics, types,
+  QoS, handshake and stepping code) with null cores that return constant arrays, so a step
+  costs only the messages: the transport ceiling of the lockstep ring.
+- ``full_graph(phase)``: ``orchestrator.run_graph`` of the phase in lockstep, recorder on.
+- ``realtime_state_period(duration_s)``: a ``--realtime`` run watched from another node:
+  percentiles of the wall-clock period between ``state`` messages.
+
+Rates are steps per wall second between the first and the last step (start-up excluded).
+``python -m tailsitter_bringup.bench`` prints bare ring, full graph and their ratio; alone:
+``python -m tailsitter_bringup.graph_bench [--steps N] [--executor events|single] [--realtime]``.
 """
 from __future__ import annotations
 
@@ -133,16 +138,96 @@ def bare_ring(steps: int = 3000, *, executor: str = "events", timeout_s: float =
     return summary["steps"] / summary["wall_time_s"]
 
 
+def full_graph(phase: str = "cruise", duration_s: float | None = None) -> tuple[int, float]:
+    """(steps, steps/s) of a lockstep run of ``phase`` through run_graph, recorder on."""
+    from .config import load_phase
+    from .orchestrator import run_graph
+    overrides = {} if duration_s is None else {"duration_s": duration_s}
+    cfg = load_phase(phase, overrides=overrides)
+    with tempfile.TemporaryDirectory(prefix="tailsitter-graph-") as tmp:
+        result = run_graph(cfg, out_dir=Path(tmp) / "run", seed=0, progress_stream=None,
+                           handle_signals=False)
+    if result.metrics is None:
+        raise RuntimeError(f"full graph run failed: {result.error}")
+    summary = result.sim_summary
+    return summary["steps"], summary["steps"] / summary["wall_time_s"]
+
+
+def realtime_state_period(duration_s: float = 10.0, phase: str = "cruise") -> dict[str, float]:
+    """Wall-clock period (ms) between ``state`` messages at a separate observer node during a
+    ``--realtime`` run: median, p99, max, and the late commands the sim counted."""
+    import threading
+    import time
+
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    from tailsitter_sim.ros_io import message_type, qos_profile
+
+    from .config import load_phase
+    from .orchestrator import run_graph
+    cfg = load_phase(phase, overrides={"duration_s": duration_s})
+    reservation = reserve_domain()
+    arrivals: list[float] = []
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=reservation.domain_id)
+    node = rclpy.create_node("state_period_observer", context=context)
+    node.create_subscription(message_type(topics.STATE), topics.STATE,
+                             lambda _msg: arrivals.append(time.perf_counter()),
+                             qos_profile(topics.topic(topics.STATE).qos))
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    done = threading.Event()
+    spinner = threading.Thread(target=lambda: [executor.spin_once(0.05) for _ in iter(done.is_set, True)])
+    spinner.start()
+    try:
+        with tempfile.TemporaryDirectory(prefix="tailsitter-rt-") as tmp:
+            result = run_graph(cfg, out_dir=Path(tmp) / "run", seed=0, realtime=True,
+                               domain_id=reservation.domain_id, progress_stream=None,
+                               handle_signals=False)
+    finally:
+        done.set()
+        spinner.join()
+        executor.shutdown()
+        node.destroy_node()
+        context.shutdown()
+        reservation.release()
+    if result.metrics is None:
+        raise RuntimeError(f"real-time run failed: {result.error}")
+    periods = np.diff(arrivals) * 1e3
+    return {"samples": len(periods), "median_ms": float(np.median(periods)),
+            "p99_ms": float(np.percentile(periods, 99)), "max_ms": float(periods.max()),
+            "late_commands": result.sim_summary.get("late_commands", 0)}
+
+
+def print_comparison(phase: str = "cruise") -> None:
+    """The bench's graph section; its last three lines are the figures of issue 5."""
+    ring = bare_ring()
+    steps, full = full_graph(phase)
+    print(f"full lockstep {phase} with recorder: {steps} steps")
+    print(f"bare ring: {ring:.0f} steps/s")
+    print(f"full graph: {full:.0f} steps/s")
+    print(f"ratio: {full / ring:.2f}")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--role", choices=RING, help=argparse.SUPPRESS)
     parser.add_argument("--steps", type=int, default=3000)
     parser.add_argument("--executor", choices=("events", "single"), default="events")
+    parser.add_argument("--realtime", action="store_true",
+                        help="also the state period of a 10 s --realtime cruise")
     args, ros_args = parser.parse_known_args(argv)
     if args.role:
         from tailsitter_sim.ros_io import run
         return run(lambda: _ring_node(args.role), ros_args)
-    print(f"bare ring ({args.executor} executor): {bare_ring(args.steps, executor=args.executor):.0f} steps/s")
+    print(f"bare ring ({args.executor} executor): "
+          f"{bare_ring(args.steps, executor=args.executor):.0f} steps/s")
+    if args.realtime:
+        p = realtime_state_period()
+        print(f"realtime state period: median {p['median_ms']:.2f} ms, p99 {p['p99_ms']:.2f} ms, "
+              f"max {p['max_ms']:.2f} ms over {p['samples']} periods; "
+              f"late commands {p['late_commands']}")
     return 0
 
 

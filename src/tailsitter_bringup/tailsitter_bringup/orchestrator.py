@@ -36,7 +36,7 @@ from tailsitter_sim.ros_params import flatten, params_file_text
 from tailsitter_wnn_id.factory import make_identifier
 
 from .bag import METADATA_FILE
-from .bagread import read_run
+from .bagread import flight_record, read_run
 from .config import PhaseConfig
 from .domain import graph_environment, reserve_domain
 from .metrics import FlightRecord, compute_metrics, write_metrics
@@ -174,7 +174,8 @@ def run_graph(cfg: PhaseConfig, *, out_dir: str | Path, seed: int = 0, realtime:
     result = GraphResult(code, out_dir, error=error, sim_summary=progress.summary)
     if code == EXIT_OK or (code == EXIT_INTERRUPTED and (out_dir / METADATA_FILE).exists()):
         try:
-            record = flight_record_from_bag(out_dir, cfg, seed)
+            record = (realtime_flight_record(out_dir) if realtime
+                      else flight_record_from_bag(out_dir, cfg, seed))
         except GraphError as exc:
             result.exit_code, result.error = EXIT_FAILED, str(exc)
             return result
@@ -292,6 +293,20 @@ def flight_record_from_bag(run_dir: Path, cfg: PhaseConfig, seed: int) -> Flight
         gains=rows(run.gains, (4, 3)) if cfg.controller is not None else None,
         estimates={name: np.array(v) for name, v in estimates.items()}, events=events,
         identifier_counters={name: dict(i.counters) for name, i in identifiers.items()})
+
+
+def realtime_flight_record(run_dir: Path) -> FlightRecord:
+    """The ``FlightRecord`` of a ``--realtime`` run, from the bag alone (``bagread``).
+
+    No replay: in real time the sim applies whichever command it holds at its tick, so the
+    recorded answers are not necessarily what the plant flew. Va is |body velocity| and the
+    drive identifier's estimate is y - e (bagread.flight_record), so these metrics are close
+    to, not bit-equal with, a lockstep or in-process run.
+    """
+    try:
+        return flight_record(read_run(run_dir, progress=False))
+    except Exception as exc:  # noqa: BLE001
+        raise GraphError(f"{run_dir}: the recording cannot be read: {exc}") from None
 
 
 def _check(k: int, what: str, replayed: np.ndarray, recorded: np.ndarray) -> None:
