@@ -77,14 +77,14 @@ def fly(cfg: PhaseConfig, seed: int) -> FlightRecord:
             estimates[name][k] = est.y_hat
             if identifier.guard_trips and name not in diverged:  # first guard trip; the count is in metrics
                 diverged.add(name)
-                events.append((t[k], f"divergence:{name}"))
+                events.append((float(t[k]), f"divergence:{name}"))
             if name == drive:
                 sensitivity = est.sensitivity
         if controller is not None:
             out = controller.step(t[k], x, sensitivity)
             command = out.command
             reference[k], gains[k] = out.reference, out.gains
-            events.extend((t[k], name) for name in out.events)
+            events.extend((float(t[k]), name) for name in out.events)
         else:
             command = excitation_command(t[k], u_trim, cfg.excitation, seed)
         commands[k] = command

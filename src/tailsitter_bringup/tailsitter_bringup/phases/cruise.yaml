@@ -6,7 +6,6 @@ description: Hold 7.2 m/s, 10 m altitude and the initial heading for 30 s
 vehicle: vbat
 sim:
   rate_hz: 100.0
-  substeps: 1
 initial_state:           # Table 3
   pn: 0.0
   pe: 0.0

@@ -6,7 +6,6 @@ description: Open-loop multisine excitation from 7.2 m/s level trim, online iden
 vehicle: vbat
 sim:
   rate_hz: 100.0
-  substeps: 1
 initial_state:             # level trim of the plant at 7.2 m/s (tailsitter_sim.trim_level)
   pn: 0.0
   pe: 0.0

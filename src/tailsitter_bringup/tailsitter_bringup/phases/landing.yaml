@@ -6,7 +6,6 @@ description: Descend vertically on the tail from 30 m and touch down gently wher
 vehicle: vbat
 sim:
   rate_hz: 100.0
-  substeps: 1
 initial_state:           # Table 5
   pn: 0.0
   pe: 0.0

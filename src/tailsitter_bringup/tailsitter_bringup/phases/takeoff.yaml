@@ -6,7 +6,6 @@ description: Climb vertically from the ground to 10 m on the tail and hover ther
 vehicle: vbat
 sim:
   rate_hz: 100.0
-  substeps: 1
 initial_state:           # Table 1
   pn: 0.0
   pe: 0.0
