@@ -6,7 +6,7 @@ import pytest
 
 from tailsitter_wnn_id.config import WNNConfig
 from tailsitter_wnn_id.factory import make_identifier
-from tailsitter_wnn_id.wavelets import morlet, morlet_derivative
+from tailsitter_wnn_id.wnn_kernels import morlet, morlet_derivative
 from tailsitter_wnn_id.wnn import WNNIdentifier
 
 
@@ -18,10 +18,11 @@ def _warmed_up(identifier, steps=40, seed=1):
 
 
 def test_morlet_derivative_matches_finite_difference():
-    tau = np.linspace(-4.0, 4.0, 81)
     eps = 1e-6
-    fd = (morlet(tau + eps, 5.0) - morlet(tau - eps, 5.0)) / (2 * eps)
-    np.testing.assert_allclose(morlet_derivative(tau, 5.0), fd, atol=1e-8)
+    for tau in np.linspace(-4.0, 4.0, 81):
+        fd = (morlet(tau + eps, 5.0) - morlet(tau - eps, 5.0)) / (2 * eps)
+        assert morlet_derivative(tau, 5.0) == pytest.approx(fd, abs=1e-8)
+    assert morlet(0.0, 5.0) == 1.0 and morlet(1.0, 5.0) == pytest.approx(np.cos(5.0) * np.exp(-0.5))
 
 
 @pytest.mark.parametrize("variant", [{}, {"wavelet_argument": "regressor", "feedback": "measured", "b_init": (-1.0, 1.0)}])

@@ -1,0 +1,110 @@
+"""Compiled kernels of the wavelet network (eqs 19-21, 20, 25-31), numba, like the plant's.
+
+An update of the 12-output network is a few hundred flops; as numpy calls on tiny arrays it
+costs ~45 calls of per-call overhead, so the three steps below are scalar loops compiled
+with numba (``cache=True``, no fastmath: IEEE-exact, reproducible). ``T`` and ``G`` are the
+(12, 3L + 4M + N) parameter and gradient rows [w | a | b | c (4 x M) | d] of ``wnn.py``;
+``basis`` (12, 3, L, M) holds, per output and tap, [h, -h' tau, -h'] for the gradients.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+_jit = njit(cache=True, fastmath=False, error_model="numpy")
+
+
+@_jit
+def morlet(tau, omega):
+    """Real Morlet mother wavelet h(tau) = cos(omega tau) exp(-tau^2 / 2) (section 4.2)."""
+    return math.cos(omega * tau) * math.exp(-0.5 * tau * tau)
+
+
+@_jit
+def morlet_derivative(tau, omega):
+    """dh/dtau = -(omega sin(omega tau) + tau cos(omega tau)) exp(-tau^2 / 2)."""
+    return -(omega * math.sin(omega * tau) + tau * math.cos(omega * tau)) * math.exp(-0.5 * tau * tau)
+
+
+@_jit
+def predict(T, G, basis, source, fed_back, u, omega, L, M, N):
+    """A-priori estimate y_hat (12,) and sensitivity (12, 4); fills G's c and d columns and basis.
+
+    source: (1 or 12, M) wavelet arguments s(k-1..k-M); fed_back: (12, N) = v r(k-1..k-N);
+    u: (4,) normalised u(k-1).
+    """
+    P, Q = T.shape[0], u.shape[0]
+    c0, d0 = 3 * L, 3 * L + Q * M
+    y_hat = np.empty(P)
+    sensitivity = np.empty((P, Q))
+    z = np.empty(M)
+    for i in range(P):
+        s = source[i] if source.shape[0] > 1 else source[0]
+        for m in range(M):
+            z[m] = 0.0
+            for l in range(L):
+                tau = (s[m] - T[i, 2 * L + l]) / T[i, L + l]  # eq 19: (s - b) / a
+                h = morlet(tau, omega)
+                minus_dh = -morlet_derivative(tau, omega)
+                basis[i, 0, l, m] = h
+                basis[i, 1, l, m] = minus_dh * tau
+                basis[i, 2, l, m] = minus_dh
+                z[m] += T[i, l] * h  # eq 21
+        estimate = 0.0
+        for q in range(Q):
+            gain = 0.0
+            for m in range(M):
+                G[i, c0 + q * M + m] = z[m] * u[q]  # d y_hat / d c_iqm
+                gain += T[i, c0 + q * M + m] * z[m]
+            sensitivity[i, q] = gain  # d y_hat_i / d u_q
+            estimate += gain * u[q]
+        for j in range(N):
+            G[i, d0 + j] = fed_back[i, j]  # d y_hat / d d_ij
+            estimate += T[i, d0 + j] * fed_back[i, j]
+        y_hat[i] = estimate  # eq 20
+    return y_hat, sensitivity
+
+
+@_jit
+def wavelet_gradients(T, G, basis, u, L, M):
+    """Fill G's w, a, b columns: sum_m beta_im [h, w/a (-h' tau), w/a (-h')], beta = sum_q c u."""
+    P, Q = T.shape[0], u.shape[0]
+    c0 = 3 * L
+    beta = np.empty(M)
+    for i in range(P):
+        for m in range(M):
+            beta[m] = 0.0
+            for q in range(Q):
+                beta[m] += T[i, c0 + q * M + m] * u[q]
+        for l in range(L):
+            w_over_a = T[i, l] / T[i, L + l]
+            g_w = g_a = g_b = 0.0
+            for m in range(M):
+                g_w += beta[m] * basis[i, 0, l, m]
+                g_a += beta[m] * basis[i, 1, l, m]
+                g_b += beta[m] * basis[i, 2, l, m]
+            G[i, l] = g_w
+            G[i, L + l] = w_over_a * g_a
+            G[i, 2 * L + l] = w_over_a * g_b
+
+
+@_jit
+def lms_step(T, G, rates, error, factor, normalized, epsilon, max_step, a_min, L):
+    """theta += factor mu e dy/dtheta (eqs 26-31), per output; optional NLMS and step bound; a >= a_min."""
+    P, R = T.shape
+    for i in range(P):
+        scale = factor * error[i]
+        if normalized:
+            norm = epsilon
+            for r in range(R):
+                norm += G[i, r] * G[i, r]
+            scale /= norm
+        for r in range(R):
+            step = rates[r] * G[i, r] * scale
+            if max_step > 0.0:
+                step = min(max(step, -max_step), max_step)
+            T[i, r] += step
+        for l in range(L):
+            T[i, L + l] = max(T[i, L + l], a_min)
