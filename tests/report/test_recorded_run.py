@@ -1,32 +1,48 @@
 """Replay and report on a real short recording of the ROS graph (recorder, sim, wnn_id, awpid)."""
 from __future__ import annotations
 
+import json
 import math
+import signal
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 from bagfactory import EXPECTED_FIGURES, PNG_MAGIC
 from replay_harness import replay_and_listen
 
 from tailsitter_bringup.bagread import iter_raw, open_bag
-from tailsitter_bringup.config import load_phase
-from tailsitter_bringup.orchestrator import run_graph
 from tailsitter_bringup.report import make_report
 from tailsitter_sim import topics
 
 
 pytestmark = pytest.mark.ros
-DURATION_S = 1.5
+DURATION_S = 2.5  # s; the cruise phase's identification warm-up is 2 s
+REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
 def recorded_cruise(tmp_path_factory):
-    """A 1.5 s lockstep cruise run through the graph (its processes are stopped by run_graph)."""
-    cfg = load_phase("cruise", overrides={"duration_s": DURATION_S,
-                                          "criteria": {"identification_warmup_s": 0.5}})
+    """A short lockstep cruise run through the graph, with ``bringup.py --report``. bringup
+    stops its nodes by PID; on a timeout it gets SIGINT (its clean stop), then SIGKILL."""
     out = tmp_path_factory.mktemp("graph") / "cruise"
-    result = run_graph(cfg, out_dir=out, seed=0, handle_signals=False)
-    assert result.metrics is not None, result.error
-    return out, result.metrics
+    proc = subprocess.Popen([sys.executable, str(REPO / "bringup.py"), "--phase", "cruise",
+                             "--duration", str(DURATION_S), "--out", str(out), "--report"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        stdout, stderr = proc.communicate(timeout=180)
+    finally:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+            try:
+                proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(timeout=10)
+    assert proc.returncode in (0, 1), stderr
+    assert (out / "report" / "report.md").is_file(), stdout + stderr
+    return out, json.loads((out / "metrics.json").read_text())
 
 
 def test_report_of_a_recorded_run_equals_its_metrics(recorded_cruise, tmp_path):
@@ -41,6 +57,7 @@ def test_report_of_a_recorded_run_equals_its_metrics(recorded_cruise, tmp_path):
     assert report.metrics["steps"] == metrics["steps"]
     assert {f.path.name for f in report.figures} == EXPECTED_FIGURES
     text = report.path.read_text()
+    assert (run_dir / "report" / "report.md").read_text() == text, "bringup.py --report wrote the same"
     assert all(f"]({f.path.name})" in text and f.path.read_bytes()[:8] == PNG_MAGIC
                for f in report.figures)
     assert all(f"| {c['name']} |" in text for c in metrics["criteria"])

@@ -12,8 +12,8 @@ import pytest
 from bagfactory import EXPECTED_FIGURES, PNG_MAGIC, write_run
 
 from tailsitter_bringup.config import load_phase
-from tailsitter_bringup.metrics import FlightRecord, compute_metrics, write_metrics
-from tailsitter_bringup.report import PAPER_TABLE7, main, make_report, rms_mismatches
+from tailsitter_bringup.metrics import PAPER_TABLE7, FlightRecord, compute_metrics, write_metrics
+from tailsitter_bringup.report import main, make_report, rms_mismatches
 from tailsitter_sim.frames import x13_from_state12
 
 
@@ -62,8 +62,8 @@ def test_report_has_every_figure_and_table_and_the_runs_rms(synthetic_report):
         assert f"]({f.path.name})" in text and f.path.read_bytes()[:8] == PNG_MAGIC
     for criterion in recorded["criteria"]:
         assert f"| {criterion['name']} |" in text
-    for paper in (p for p in PAPER_TABLE7 if p.phase == "cruise"):
-        assert f"| {paper.key} | rad | {recorded['tracking_rms'][paper.key]:.4g} | {paper.rms:.3f} " in text
+    for key, paper in PAPER_TABLE7["cruise"].items():
+        assert f"| {key} | rad | {recorded['tracking_rms'][key]:.4g} | {paper:.3f} (Fig. 15 " in text
     assert f"**Verdict: {recorded['verdict']}**" in text
     assert "Every RMS value recomputed from the bag equals the run's metrics.json" in text
     assert "rejected_input" in text

@@ -50,6 +50,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--inprocess", action="store_true", help="run in one process without ROS")
     p.add_argument("--realtime", action="store_true", help="ROS graph: wall-clock stepping instead of lockstep")
     p.add_argument("--domain-id", type=domain_id, metavar="N", help="ROS graph: ROS_DOMAIN_ID (default: a free one)")
+    p.add_argument("--report", action="store_true",
+                   help="ROS graph: write figures and report.md into <out>/report at the end (tailsitter_bringup.report)")
     return p
 
 
@@ -101,6 +103,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)  # exits 2 naming a bad flag or value
     if args.phase is None and args.config is None:
         parser().error("one of --phase or --config is required")
+    if args.report and args.inprocess:
+        parser().error("--report needs the ROS graph's recording; --inprocess writes no bag")
     try:
         cfg = load_phase(args.config or args.phase, args.preset, overrides_from(args))
     except PhaseConfigError as err:
@@ -129,6 +133,10 @@ def main(argv: list[str] | None = None) -> int:
     if metrics is not None:
         print(summary_table(metrics))
         print(f"\nrun folder: {out_dir}")
+        if args.report:
+            from .report import main as write_report
+
+            write_report([str(out_dir)])
     return code
 
 

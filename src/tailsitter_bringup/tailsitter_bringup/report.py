@@ -25,7 +25,7 @@ from pathlib import Path
 from tailsitter_bringup.bagread import BagError, RunData, flight_record, read_run
 from tailsitter_bringup.config import PhaseConfig, PhaseConfigError, load_phase
 from tailsitter_bringup.figures import UNITS, Figure, all_figures
-from tailsitter_bringup.metrics import compute_metrics
+from tailsitter_bringup.metrics import PAPER_TABLE7, compute_metrics
 from tailsitter_sim.frames import INPUT_NAMES, STATE_NAMES
 
 METRICS_FILE = "metrics.json"
@@ -34,36 +34,19 @@ REPORT_FILE = "report.md"
 RMS_RTOL = 1e-9
 
 
-@dataclass(frozen=True)
-class PaperRMS:
-    """One row of the paper's Table 7: the phase and figure it came from, its variable name,
-    the metrics table and key it compares with, and the printed RMS."""
-
-    phase: str
-    figure: int
-    variable: str
-    table: str  # "tracking_rms" or "identification_rms"
-    key: str
-    rms: float
+# The paper's Table 7 ("RMS Error for Figures 8, 9, 15, and 16", values in metrics.PAPER_TABLE7):
+# Figure 8 is the online identification of the attitude (compared with identification_rms),
+# 9 the take-off position, 15 the cruise attitude, 16 the landing position (tracking_rms).
+PAPER_FIGURE = {"identification": 8, "takeoff": 9, "cruise": 15, "landing": 16}
+PAPER_VARIABLE = {"phi": "Roll", "theta": "Pitch", "psi": "Yaw", "pn": "X", "pe": "Y", "pd": "Z"}
 
 
-# Paper Table 7 ("RMS Error for Figures 8, 9, 15, and 16"): Figure 8 is the online
-# identification of the attitude, 9 the take-off position, 15 the cruise attitude, 16 the
-# landing position. X/Y/Z are read as pn/pe/pd; the paper gives no units (rad and m assumed).
-PAPER_TABLE7 = (
-    PaperRMS("identification", 8, "Roll", "identification_rms", "phi", 0.226),
-    PaperRMS("identification", 8, "Pitch", "identification_rms", "theta", 0.103),
-    PaperRMS("identification", 8, "Yaw", "identification_rms", "psi", 0.083),
-    PaperRMS("takeoff", 9, "X", "tracking_rms", "pn", 0.483),
-    PaperRMS("takeoff", 9, "Y", "tracking_rms", "pe", 0.505),
-    PaperRMS("takeoff", 9, "Z", "tracking_rms", "pd", 0.314),
-    PaperRMS("cruise", 15, "Roll", "tracking_rms", "phi", 0.050),
-    PaperRMS("cruise", 15, "Pitch", "tracking_rms", "theta", 0.041),
-    PaperRMS("cruise", 15, "Yaw", "tracking_rms", "psi", 0.043),
-    PaperRMS("landing", 16, "X", "tracking_rms", "pn", 0.633),
-    PaperRMS("landing", 16, "Y", "tracking_rms", "pe", 0.618),
-    PaperRMS("landing", 16, "Z", "tracking_rms", "pd", 0.622),
-)
+def paper_rms(phase: str, table: str, key: str) -> str:
+    """The Table 7 entry a run value compares with, as "0.050 (Fig. 15 Roll)", or "-"."""
+    value = PAPER_TABLE7.get(phase, {}).get(key)
+    if value is None or (table == "identification_rms") != (phase == "identification"):
+        return "-"
+    return f"{value:.3f} (Fig. {PAPER_FIGURE[phase]} {PAPER_VARIABLE[key]})"
 
 
 class ReportError(Exception):
@@ -145,10 +128,6 @@ def _table(header: Sequence[str], rows: Sequence[Sequence]) -> list[str]:
     return lines + [""]
 
 
-def _paper(phase: str, table: str, key: str) -> PaperRMS | None:
-    return next((p for p in PAPER_TABLE7 if (p.phase, p.table, p.key) == (phase, table, key)), None)
-
-
 def render_markdown(run: RunData, metrics: dict, recorded: dict | None, mismatches: list[str],
                     figures: list[Figure], out_dir: Path) -> str:
     phase = metrics["phase"]
@@ -178,9 +157,7 @@ def render_markdown(run: RunData, metrics: dict, recorded: dict | None, mismatch
         lines += ["Tracking, reference minus output (attitude: body-axis quaternion error):", ""]
         rows = []
         for key, value in tracking.items():
-            paper = _paper(phase, "tracking_rms", key)
-            rows.append((key, UNITS.get(key, "-"), value,
-                         f"{paper.rms:.3f} (Fig. {paper.figure} {paper.variable})" if paper else "-"))
+            rows.append((key, UNITS.get(key, "-"), value, paper_rms(phase, "tracking_rms", key)))
         lines += _table(["variable", "unit", "this run", "paper Table 7"], rows)
     identification = metrics.get("identification_rms") or {}
     others = {k: v for k, v in ((recorded or {}).get("identification_rms") or {}).items()
@@ -192,9 +169,8 @@ def render_markdown(run: RunData, metrics: dict, recorded: dict | None, mismatch
                   + ":", ""]
         rows = []
         for key in STATE_NAMES:
-            paper = _paper(phase, "identification_rms", key)
             rows.append((key, UNITS[key], *[{**identification, **others}[n].get(key) for n in names],
-                         f"{paper.rms:.3f} (Fig. {paper.figure} {paper.variable})" if paper else "-"))
+                         paper_rms(phase, "identification_rms", key)))
         lines += _table(["output", "unit", *names, "paper Table 7"], rows)
     lines += ["Paper Table 7 values were digitised by the paper's authors from their plots (no "
               "units given; read as m and rad). Only the rows with an entry compare like with "
