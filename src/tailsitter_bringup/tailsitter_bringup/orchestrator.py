@@ -122,11 +122,14 @@ class _Progress:
 
 def run_graph(cfg: PhaseConfig, *, out_dir: str | Path, seed: int = 0, realtime: bool = False,
               domain_id: int | None = None, lockstep_timeout_s: float = 10.0,
-              progress_stream=sys.stderr, handle_signals: bool = True) -> GraphResult:
+              progress_stream=sys.stderr, handle_signals: bool = True,
+              stop: threading.Event | None = None) -> GraphResult:
     """Fly ``cfg`` through the ROS graph; write the bag, ``metrics.json`` and the config.
 
-    ``out_dir`` becomes the rosbag2 bag folder (it must not hold a recording yet).
+    ``out_dir`` becomes the rosbag2 bag folder (it must not hold a recording yet); the node
+    logs and ``logs/pids.json`` (node -> PID, domain) go to ``out_dir/logs``.
     ``handle_signals``: install SIGINT/SIGTERM handlers for a clean stop (main thread only).
+    ``stop``: setting this event stops the run like Ctrl-C (for callers in another thread).
     """
     out_dir = Path(out_dir)
     if (out_dir / METADATA_FILE).exists() or any(out_dir.glob("*.mcap")):
@@ -145,7 +148,7 @@ def run_graph(cfg: PhaseConfig, *, out_dir: str | Path, seed: int = 0, realtime:
     reservation = reserve_domain(domain_id)
     env = graph_environment(reservation.domain_id)
     progress = _Progress(progress_stream)
-    interrupted = threading.Event()
+    interrupted = stop if stop is not None else threading.Event()
     previous = {}
     if handle_signals:
         for signum in (signal.SIGINT, signal.SIGTERM):
@@ -159,6 +162,11 @@ def run_graph(cfg: PhaseConfig, *, out_dir: str | Path, seed: int = 0, realtime:
             processes[name] = NodeProcess(
                 name, MODULES[name], ["--params-file", str(params_dir / f"{name}.yaml")],
                 env=env, log_dir=out_dir / "logs", on_line=progress.on_line)
+        (out_dir / "logs" / "pids.json").write_text(json.dumps(
+            {"domain_id": reservation.domain_id, **{n: p.pid for n, p in processes.items()}}))
+        if progress_stream is not None:
+            progress_stream.write(f"bringup: ROS_DOMAIN_ID {reservation.domain_id}, " + ", ".join(
+                f"{n} (pid {p.pid})" for n, p in processes.items()) + "\n")
         code, error = _watch(processes, progress, interrupted)
     finally:
         stop_all([processes[n] for n in STOP_ORDER if n in processes])

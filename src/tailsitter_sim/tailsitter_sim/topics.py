@@ -57,7 +57,9 @@ def _under(relative: str) -> str:
 
 _ALL_NODES = GRAPH_NODES
 TOPICS: tuple[Topic, ...] = (
-    Topic("/clock", "rosgraph_msgs/msg/Clock", (SIM,), (WNN_ID, AWPID, RECORDER), DATA_QOS,
+    # every node runs with use_sim_time, so each one's TimeSource subscribes /clock (the
+    # recorder a second time for the recording)
+    Topic("/clock", "rosgraph_msgs/msg/Clock", (SIM,), _ALL_NODES, DATA_QOS,
           "simulated time; every node runs with use_sim_time"),
     Topic(_under("state"), "nav_msgs/msg/Odometry", (SIM,), (RECORDER,), DATA_QOS,
           "true state x13: pose in map_ned, twist in base_link_frd"),

@@ -1,0 +1,95 @@
+"""The live graph: topics, types and endpoints (what ``ros2 topic list/info`` show), parameters
+read from another node, and Ctrl-C (SIGINT to bringup) leaving a valid bag."""
+import os
+import signal
+import time
+
+import pytest
+import yaml
+from rcl_interfaces.srv import GetParameters, ListParameters
+from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
+
+from tailsitter_bringup.config import load_phase
+from tailsitter_sim import topics
+
+from ros_harness import wait_until
+
+pytestmark = pytest.mark.ros
+
+
+def _call(node, service_type, name, request, timeout_s=10.0):
+    client = node.create_client(service_type, name)
+    try:
+        assert client.wait_for_service(timeout_sec=timeout_s), f"service {name} not available"
+        future = client.call_async(request)
+        wait_until(future.done, timeout_s, f"an answer from {name}")
+        return future.result()
+    finally:
+        node.destroy_client(client)
+
+
+def _endpoint_nodes(infos) -> list[str]:
+    return sorted(info.node_name for info in infos)
+
+
+def test_live_graph_topics_parameters_and_ctrl_c(tmp_path, bringup, observer):
+    run = bringup(tmp_path / "run", "--phase", "cruise", "--realtime", "--duration", "60")
+    run.wait_for_log("sim", "progress")
+
+    # every topic of the table, with its type, its publishers and its subscribers (the
+    # recorder subscribes /clock twice: for the recording and as its sim-time source)
+    def graph():
+        types = dict(observer.get_topic_names_and_types())
+        return {row.name: (types.get(row.name),
+                           _endpoint_nodes(observer.get_publishers_info_by_topic(row.name)),
+                           _endpoint_nodes(observer.get_subscriptions_info_by_topic(row.name)))
+                for row in topics.TOPICS}
+
+    expected = {row.name: ([row.type], sorted(row.publishers), sorted(
+        row.subscribers + ((topics.RECORDER,) if row.name == topics.CLOCK else ())))
+        for row in topics.TOPICS}
+    try:
+        wait_until(lambda: graph() == expected, 15.0, "the graph of the topic table")
+    finally:
+        seen = graph()
+        assert {k: v for k, v in seen.items() if v != expected[k]} == {}
+    measured = observer.get_publishers_info_by_topic(topics.STATE_MEASURED)[0].qos_profile
+    events = observer.get_publishers_info_by_topic(topics.EVENTS)[0].qos_profile
+    assert measured.reliability == ReliabilityPolicy.RELIABLE
+    assert events.durability == DurabilityPolicy.TRANSIENT_LOCAL
+
+    # parameters, read from this node through the standard parameter services
+    cfg = load_phase("cruise")
+    names = _call(observer, ListParameters, "/awpid/list_parameters", ListParameters.Request())
+    assert "controller.channels.delta_e.gains.kp" in names.result.names
+    assert "controller.guidance.airspeed_mps" in names.result.names
+    answer = _call(observer, GetParameters, "/awpid/get_parameters", GetParameters.Request(
+        names=["controller.channels.delta_e.gains.kp", "use_sim_time", "rate_hz"]))
+    kp, use_sim_time, rate = answer.values
+    assert kp.double_value == cfg.controller.channels.delta_e.gains.kp
+    assert use_sim_time.bool_value is True and rate.double_value == cfg.sim.rate_hz
+    answer = _call(observer, GetParameters, "/wnn_id/get_parameters",
+                   GetParameters.Request(names=["identifiers.drive", "realtime"]))
+    assert answer.values[0].string_value == "wnn" and answer.values[1].bool_value is True
+    answer = _call(observer, GetParameters, "/sim/get_parameters",
+                   GetParameters.Request(names=["sim.rate_hz", "steps"]))
+    assert answer.values[0].double_value == 100.0 and answer.values[1].integer_value == 6000
+
+    # Ctrl-C: bringup stops every node and exits within 5 s, leaving a valid bag
+    pids = run.node_pids()
+    start = time.monotonic()
+    run.popen.send_signal(signal.SIGINT)
+    code = run.communicate(timeout_s=10)
+    assert time.monotonic() - start < 5.0, run.stderr
+    assert code == 130, run.stderr
+    for name, pid in pids.items():
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
+    meta = yaml.safe_load((run.out_dir / "metadata.yaml").read_text())
+    assert meta["rosbag2_bagfile_information"]["message_count"] > 0
+    with AnyReader([run.out_dir], default_typestore=get_typestore(Stores.EMPTY)) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        assert counts[topics.STATE] > 50
+        assert sum(1 for _ in reader.messages()) == sum(counts.values())
