@@ -74,6 +74,8 @@ def test_module_command_prints_the_table_and_rejects_bad_config(tmp_path, capsys
     assert "mu_w" in capsys.readouterr().err
 
 
-def test_run_config_rejects_unknown_identifier():
+def test_run_config_rejects_unknown_identifier_and_empty_window(capsys):
     with pytest.raises(ValueError, match="kalman"):
         IdentificationRun.model_validate({"identifiers": {"kalman": {}}})
+    assert main(["--duration", "1.5"]) == 2
+    assert "warmup_s" in capsys.readouterr().err

@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 
 import yaml
-from pydantic import Field, ValidationError, field_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 from tailsitter_sim.frames import state12_from_x13
 from tailsitter_sim.simulator import SimConfig, Simulator
 from tailsitter_sim.trim import trim_level
@@ -42,6 +42,12 @@ class IdentificationRun(_Strict):
     rate_hz: float = Field(100.0, gt=0.0, description="Hz, simulator output and identifier update rate")
     excitation: ExcitationConfig = ExcitationConfig()
     identifiers: dict[str, dict] = Field(default_factory=lambda: {"wnn": {}, "wnn_sp": {}, "rls": {}})
+
+    @model_validator(mode="after")
+    def _evaluated_window(self) -> "IdentificationRun":
+        if self.duration_s <= self.warmup_s:
+            raise ValueError(f"duration_s {self.duration_s} s must exceed warmup_s {self.warmup_s} s")
+        return self
 
     @field_validator("identifiers")
     @classmethod
