@@ -1,0 +1,58 @@
+"""A full cruise through bringup: exit 0, a bag both readers open, one message per step on
+every step topic, and states, commands and metrics equal to the in-process run, bit for bit."""
+import json
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
+
+from tailsitter_bringup.bagread import read_run
+from tailsitter_bringup.config import load_phase
+from tailsitter_bringup.metrics import write_metrics
+from tailsitter_bringup.runner import run_inprocess
+from tailsitter_sim import topics
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+STEP_TOPICS = (topics.CLOCK, topics.STATE, topics.STATE_MEASURED, topics.EULER, topics.IMU,
+               topics.ACTUATORS, topics.WNN_ESTIMATE, topics.WNN_SENSITIVITY, topics.WNN_ERROR,
+               topics.REFERENCE, topics.AWPID_GAINS)
+RUN_ONLY_KEYS = ("backend", "wall_time_s", "realtime", "domain_id", "late_commands",
+                 "rejected_inputs")
+
+
+def test_cruise_graph_equals_inprocess(tmp_path, bringup):
+    run = bringup(tmp_path / "run", "--phase", "cruise", "--seed", "3")
+    code = run.communicate(timeout_s=240)
+    assert code == 0, run.stderr[-3000:]
+    assert "phase cruise (ros, seed 3): SUCCESS" in run.stdout
+
+    reference = run_inprocess(load_phase("cruise"), seed=3)
+    steps = reference.record.steps
+    assert steps == 3000
+
+    with AnyReader([run.out_dir], default_typestore=get_typestore(Stores.EMPTY)) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        assert all(c.msgtype == topics.topic(c.topic).type for c in reader.connections)
+    assert {t: counts[t] for t in STEP_TOPICS} == {t: steps for t in STEP_TOPICS}
+    with open(next(run.out_dir.glob("*.mcap")), "rb") as f:
+        mcap_counts = {}
+        for _, channel, _ in make_reader(f).iter_messages():
+            mcap_counts[channel.topic] = mcap_counts.get(channel.topic, 0) + 1
+    assert mcap_counts == {t: n for t, n in counts.items() if n}
+
+    recorded = read_run(run.out_dir, progress=False)
+    assert np.array_equal(recorded.state.values, reference.record.x_true)
+    assert np.array_equal(recorded.measured.values, reference.record.x_meas)
+    assert np.array_equal(recorded.actuators.values, reference.record.commands)
+    assert np.array_equal(recorded.reference.values, reference.record.reference)
+
+    graph_metrics = json.loads((run.out_dir / "metrics.json").read_text())
+    inprocess_metrics = json.loads(write_metrics(reference.metrics, tmp_path).read_text())
+    assert graph_metrics["backend"] == "ros" and graph_metrics["late_commands"] == 0
+    for key in RUN_ONLY_KEYS:
+        graph_metrics.pop(key, None)
+        inprocess_metrics.pop(key, None)
+    assert graph_metrics == inprocess_metrics
