@@ -23,7 +23,7 @@ from tailsitter_awpid.config import ControllerConfig
 from tailsitter_sim import SimConfig
 from tailsitter_sim.frames import STATE_NAMES, x13_from_state12
 from tailsitter_wnn_id.excitation import ExcitationConfig
-from tailsitter_wnn_id.factory import CONFIG_MODELS, WNN_SP_DEFAULTS
+from tailsitter_wnn_id.factory import CONFIG_MODELS
 
 PHASES = ("identification", "takeoff", "cruise", "landing")
 
@@ -90,11 +90,8 @@ class IdentifiersConfig(StrictModel):
         for name, fields in run.items():
             if name not in CONFIG_MODELS:
                 raise ValueError(f"run.{name}: unknown identifier, expected one of {sorted(CONFIG_MODELS)}")
-            fields = dict(fields or {})
-            if name == "wnn_sp":
-                fields = {**WNN_SP_DEFAULTS, **fields}
             try:
-                out[name] = CONFIG_MODELS[name].model_validate(fields)
+                out[name] = CONFIG_MODELS[name].model_validate(fields or {})
             except ValidationError as err:
                 raise ValueError(f"run.{name}: {_describe(err)}") from None
         return out

@@ -35,9 +35,9 @@ controller:
     kind: cruise
     airspeed_mps: 7.2
     theta_trim_rad: 0.02419   # level trim alpha at 7.2 m/s (tailsitter_sim.trim_level): 1.386 deg
-    kp_h: 0.1                 # rad/m
-    kd_h: 0.15                # rad s/m
-    max_pitch_offset_rad: 0.1 # keeps alpha clear of the stall (alpha0 = 0.2 rad) in gusts
+    kp_h: 0.15                # rad/m
+    kd_h: 0.25                # rad s/m
+    max_pitch_offset_rad: 0.12  # keeps alpha clear of the stall (alpha0 = 0.2 rad) in gusts
     kp_psi: 0.5               # rad of bank per rad of heading error
     max_bank_rad: 0.3
   channels:
@@ -50,12 +50,12 @@ controller:
       limits: [-0.4, 0.4]
       sensitivity_output: p
       sensitivity_sign: 1
-    delta_e:               # u2: pitch (reference from the altitude loop)
-      error: {theta: 1.0, q: 0.2}
-      gains: {kp: -0.9, ki: -0.009, kd: 0.0}
+    delta_e:               # u2: pitch (reference from the altitude loop); stiffer than roll for gusts
+      error: {theta: 1.0, q: 0.12}
+      gains: {kp: -1.5, ki: -0.015, kd: 0.0}
       learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
-      gain_min: {kp: -1.35, ki: -0.0135, kd: -0.05}
-      gain_max: {kp: -0.45, ki: -0.0045, kd: 0.0}
+      gain_min: {kp: -2.25, ki: -0.0225, kd: -0.05}
+      gain_max: {kp: -0.75, ki: -0.0075, kd: 0.0}
       limits: [-0.4, 0.4]
       sensitivity_output: q
       sensitivity_sign: 1
