@@ -99,3 +99,14 @@ def test_bad_shapes_and_names_are_named():
 def test_config_errors_name_the_key(model, fields, key):
     with pytest.raises(ValidationError, match=key):
         model.model_validate(fields)
+
+
+def test_variant_defaults_live_in_its_model():
+    """A node or runner that validates ``identifiers.run.wnn_sp`` with CONFIG_MODELS gets the variant."""
+    from tailsitter_wnn_id.factory import CONFIG_MODELS
+
+    config = CONFIG_MODELS["wnn_sp"].model_validate({"remedies": {"error_filter_alpha": 0.2}})
+    ident = make_identifier("wnn_sp", config, seed=0)
+    assert (ident.config.wavelet_argument, ident.config.feedback) == ("regressor", "measured")
+    assert ident.config.remedies.normalized and ident.config.remedies.error_filter_alpha == 0.2
+    assert CONFIG_MODELS["wnn"]().wavelet_argument == "time" and not CONFIG_MODELS["wnn"]().remedies.normalized

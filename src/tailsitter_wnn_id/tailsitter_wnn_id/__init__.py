@@ -4,7 +4,7 @@ The ROS-free core: ``make_identifier(name, config, seed)`` builds ``wnn`` (the p
 ``wnn_sp`` (the improved variant) or ``rls`` (the ARX baseline); each has
 ``update(u_prev, y) -> IdentifierOutput``, ``reset()``, ``name`` and ``counters``.
 """
-from .config import GuardConfig, RemediesConfig, RLSConfig, ScalingConfig, WNNConfig
+from .config import GuardConfig, RemediesConfig, RLSConfig, ScalingConfig, WNNConfig, WNNSPConfig
 from .factory import make_identifier
 from .identifier import IdentifierOutput, OnlineIdentifier
 from .rls import RLSIdentifier
@@ -12,5 +12,5 @@ from .wnn import WNNIdentifier
 
 __all__ = [
     "GuardConfig", "IdentifierOutput", "OnlineIdentifier", "RLSConfig", "RLSIdentifier", "RemediesConfig",
-    "ScalingConfig", "WNNConfig", "WNNIdentifier", "make_identifier",
+    "ScalingConfig", "WNNConfig", "WNNIdentifier", "WNNSPConfig", "make_identifier",
 ]
