@@ -104,27 +104,27 @@ class WNNConfig(_Strict):
         return self
 
 
-class SPRemediesConfig(RemediesConfig):
-    """The variant's remedies: normalised LMS on by default."""
-
-    normalized: bool = Field(True, description="normalised LMS: output i's step is divided by epsilon + |d y_hat_i / d theta|^2")
+# defaults of the variant that differ from the paper network's (normalised units)
+_VARIANT_DEFAULTS = {
+    "wavelet_argument": "regressor", "feedback": "measured", "a_init": (0.5, 2.0), "b_init": (-1.0, 1.0),
+    "mu_w": 1.0, "mu_a": 0.01, "mu_b": 0.01, "mu_c": 1.0, "mu_d": 1.0,
+}
 
 
 class WNNSPConfig(WNNConfig):
-    """The improved variant ``wnn_sp`` (docs/wnn.md): the same network with wavelets of the
-    normalised measured output, series-parallel feedback and normalised LMS (the paper's
-    "bounded updates" remedy), with the rates and initial ranges that suit it."""
+    """The improved variant ``wnn_sp`` (docs/wnn.md): the same network and keys, with wavelets
+    of the normalised measured output, series-parallel feedback and normalised LMS (the
+    paper's "bounded updates" remedy) by default, and the rates and ranges that suit them."""
 
-    wavelet_argument: Literal["time", "regressor"] = "regressor"
-    feedback: Literal["estimate", "measured"] = "measured"
-    mu_w: float = Field(1.0, ge=0.0, description="learning rate of w (eq 27)")
-    mu_a: float = Field(0.01, ge=0.0, description="learning rate of a (eq 28)")
-    mu_b: float = Field(0.01, ge=0.0, description="learning rate of b (eq 29)")
-    mu_c: float = Field(1.0, ge=0.0, description="learning rate of c (eq 30)")
-    mu_d: float = Field(1.0, ge=0.0, description="learning rate of d (eq 31)")
-    a_init: tuple[float, float] = Field((0.5, 2.0), description="uniform range of the initial dilation a (normalised)")
-    b_init: tuple[float, float] = Field((-1.0, 1.0), description="uniform range of the initial translation b (normalised)")
-    remedies: SPRemediesConfig = SPRemediesConfig()
+    @model_validator(mode="before")
+    @classmethod
+    def _variant_defaults(cls, data):
+        if not isinstance(data, dict):
+            return data
+        remedies = data.get("remedies", {})
+        if isinstance(remedies, dict):
+            remedies = {"normalized": True, **remedies}
+        return {**_VARIANT_DEFAULTS, **data, "remedies": remedies}
 
 
 class RLSConfig(_Strict):
