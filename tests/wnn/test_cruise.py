@@ -79,3 +79,10 @@ def test_run_config_rejects_unknown_identifier_and_empty_window(capsys):
         IdentificationRun.model_validate({"identifiers": {"kalman": {}}})
     assert main(["--duration", "1.5"]) == 2
     assert "warmup_s" in capsys.readouterr().err
+
+
+def test_wnn_rate_must_match_the_simulator_rate():
+    with pytest.raises(ValueError, match="dt_s"):
+        IdentificationRun.model_validate({"sim": {"rate_hz": 50.0}, "identifiers": {"wnn": {}}})
+    run = IdentificationRun.model_validate({"sim": {"rate_hz": 50.0}, "identifiers": {"wnn": {"dt_s": 0.02}}})
+    assert run.identifiers["wnn"].dt_s == 0.02

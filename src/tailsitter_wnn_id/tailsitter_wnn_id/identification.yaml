@@ -6,7 +6,8 @@ airspeed_mps: 7.2          # cruise trim, wings level (paper section 5.4)
 altitude_m: 30.0
 duration_s: 12.0           # >= 10 s (issue 3); 2 s warm-up + 10 s evaluated, like the paper's Figure 8
 warmup_s: 2.0
-rate_hz: 100.0
+sim:                       # tailsitter_sim SimConfig (sensor noise, wind, turbulence: off)
+  rate_hz: 100.0           # simulator output rate = identifier update rate (WNN dt_s = 0.01 s)
 excitation:
   kind: multisine          # disjoint harmonics per input, seeded phases
   amplitude: [0.02, 0.02, 0.03, 0.02]   # RMS: delta_a rad, delta_e rad, delta_t throttle, delta_r rad

@@ -16,6 +16,7 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import Any
 
 import yaml
 from pydantic import Field, ValidationError, field_validator, model_validator
@@ -23,7 +24,7 @@ from tailsitter_sim.frames import state12_from_x13
 from tailsitter_sim.simulator import SimConfig, Simulator
 from tailsitter_sim.trim import trim_level
 
-from .config import _Strict
+from .config import WNNConfig, _Strict
 from .evaluation import IdentificationLog, format_table
 from .excitation import ExcitationConfig, excitation_command
 from .factory import CONFIG_MODELS, make_identifier
@@ -39,24 +40,32 @@ class IdentificationRun(_Strict):
     altitude_m: float = Field(30.0, gt=0.0, description="m, h = -pd at the start")
     duration_s: float = Field(12.0, gt=0.0, description="s, flight time")
     warmup_s: float = Field(2.0, ge=0.0, description="s, samples before this are left out of the RMS")
-    rate_hz: float = Field(100.0, gt=0.0, description="Hz, simulator output and identifier update rate")
+    sim: SimConfig = Field(SimConfig(), description="tailsitter_sim's sim section: rate (the identifiers' rate too), noise, wind")
     excitation: ExcitationConfig = ExcitationConfig()
-    identifiers: dict[str, dict] = Field(default_factory=lambda: {"wnn": {}, "wnn_sp": {}, "rls": {}})
-
-    @model_validator(mode="after")
-    def _evaluated_window(self) -> "IdentificationRun":
-        if self.duration_s <= self.warmup_s:
-            raise ValueError(f"duration_s {self.duration_s} s must exceed warmup_s {self.warmup_s} s")
-        return self
+    identifiers: dict[str, Any] = Field(default_factory=lambda: {"wnn": {}, "wnn_sp": {}, "rls": {}},
+                                        description="name -> its config (CONFIG_MODELS[name])")
 
     @field_validator("identifiers")
     @classmethod
-    def _known_and_valid(cls, value: dict[str, dict]) -> dict[str, dict]:
+    def _known_and_valid(cls, value: dict[str, Any]) -> dict[str, Any]:
+        configs = {}
         for name, fields in value.items():
             if name not in CONFIG_MODELS:
                 raise ValueError(f"identifiers.{name}: unknown identifier, expected one of {sorted(CONFIG_MODELS)}")
-            make_identifier(name, fields or {}, 0)  # validates the fields; errors name the key
-        return value
+            try:
+                configs[name] = CONFIG_MODELS[name].model_validate(fields or {})
+            except ValidationError as err:
+                raise ValueError(f"identifiers.{name}: {err}") from None
+        return configs
+
+    @model_validator(mode="after")
+    def _consistent(self) -> "IdentificationRun":
+        if self.duration_s <= self.warmup_s:
+            raise ValueError(f"duration_s {self.duration_s} s must exceed warmup_s {self.warmup_s} s")
+        for name, config in self.identifiers.items():
+            if isinstance(config, WNNConfig) and abs(config.dt_s * self.sim.rate_hz - 1.0) > 1e-9:
+                raise ValueError(f"identifiers.{name}.dt_s {config.dt_s} s is not 1 / sim.rate_hz ({self.sim.rate_hz} Hz)")
+        return self
 
 
 def load_run(path: Path | str = DEFAULT_CONFIG) -> IdentificationRun:
@@ -71,13 +80,13 @@ def load_run(path: Path | str = DEFAULT_CONFIG) -> IdentificationRun:
 
 def fly_identification(run: IdentificationRun, seed: int = 0):
     """Fly the run; return (IdentificationLog, {name: identifier}) for evaluation."""
-    sim = Simulator(run.vehicle, SimConfig(rate_hz=run.rate_hz), seed=seed)
+    sim = Simulator(run.vehicle, run.sim, seed=seed)
     trim = trim_level(sim.plant, run.airspeed_mps, pd=-run.altitude_m)
     sim.reset(trim.x13, trim.delta)
-    identifiers = {name: make_identifier(name, fields or {}, seed) for name, fields in run.identifiers.items()}
+    identifiers = {name: make_identifier(name, config, seed) for name, config in run.identifiers.items()}
     log = IdentificationLog(identifiers)
     u_prev = sim.command.copy()  # the phase's initial command: the trim
-    for _ in range(round(run.duration_s * run.rate_hz)):
+    for _ in range(round(run.duration_s * run.sim.rate_hz)):
         y = state12_from_x13(sim.measured_x13())
         log.append(sim.t, y, {name: ident.update(u_prev, y) for name, ident in identifiers.items()})
         sim.step(excitation_command(sim.t, trim.delta, run.excitation, seed))
@@ -102,7 +111,7 @@ def main(argv=None) -> int:
     log, identifiers = fly_identification(run, args.seed)
     rms = log.rms(run.warmup_s)
     print(f"{run.vehicle} open loop from {run.airspeed_mps} m/s cruise trim, {run.excitation.kind} excitation, "
-          f"seed {args.seed}, {run.duration_s} s at {run.rate_hz} Hz; RMS of y - y_hat for t >= {run.warmup_s} s "
+          f"seed {args.seed}, {run.duration_s} s at {run.sim.rate_hz} Hz; RMS of y - y_hat for t >= {run.warmup_s} s "
           f"(m, m/s, rad/s, rad)")
     print(format_table(rms, {"(y - y(0), context)": log.hold_rms(run.warmup_s)}))
     for name, ident in identifiers.items():
