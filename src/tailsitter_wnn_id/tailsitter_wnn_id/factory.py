@@ -1,12 +1,30 @@
 """Build an identifier from its name: the one place that maps names to classes and configs."""
 from __future__ import annotations
 
+from pydantic import ValidationError
+
 from .config import RLSConfig, WNNConfig, WNNSPConfig
 from .identifier import OnlineIdentifier
 from .rls import RLSIdentifier
 from .wnn import WNNIdentifier
 
 CONFIG_MODELS = {"wnn": WNNConfig, "wnn_sp": WNNSPConfig, "rls": RLSConfig}
+
+
+def identifier_configs(section: dict, prefix: str = "identifiers") -> dict:
+    """Validate a ``{name: fields}`` section into ``{name: CONFIG_MODELS[name] instance}``.
+
+    ValueError naming ``<prefix>.<name>`` and the bad key for an unknown name or a bad field.
+    """
+    configs = {}
+    for name, fields in section.items():
+        if name not in CONFIG_MODELS:
+            raise ValueError(f"{prefix}.{name}: unknown identifier, expected one of {sorted(CONFIG_MODELS)}")
+        try:
+            configs[name] = CONFIG_MODELS[name].model_validate(fields or {})
+        except ValidationError as err:
+            raise ValueError(f"{prefix}.{name}: {err}") from None
+    return configs
 
 
 def make_identifier(name: str, config=None, seed: int = 0) -> OnlineIdentifier:

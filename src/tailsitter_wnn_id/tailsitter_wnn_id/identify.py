@@ -27,7 +27,7 @@ from tailsitter_sim.trim import trim_level
 from .config import WNNConfig, _Strict
 from .evaluation import IdentificationLog, format_table
 from .excitation import ExcitationConfig, excitation_command
-from .factory import CONFIG_MODELS, make_identifier
+from .factory import identifier_configs, make_identifier
 
 DEFAULT_CONFIG = Path(__file__).with_name("identification.yaml")
 
@@ -48,15 +48,7 @@ class IdentificationRun(_Strict):
     @field_validator("identifiers")
     @classmethod
     def _known_and_valid(cls, value: dict[str, Any]) -> dict[str, Any]:
-        configs = {}
-        for name, fields in value.items():
-            if name not in CONFIG_MODELS:
-                raise ValueError(f"identifiers.{name}: unknown identifier, expected one of {sorted(CONFIG_MODELS)}")
-            try:
-                configs[name] = CONFIG_MODELS[name].model_validate(fields or {})
-            except ValidationError as err:
-                raise ValueError(f"identifiers.{name}: {err}") from None
-        return configs
+        return identifier_configs(value)
 
     @model_validator(mode="after")
     def _consistent(self) -> "IdentificationRun":
