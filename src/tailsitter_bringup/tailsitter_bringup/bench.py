@@ -3,9 +3,10 @@
 ``python -m tailsitter_bringup.bench --inprocess [--phase cruise] [--repeats 3]`` flies the
 phase in process (plant, driving identifier, controller: runner.run_inprocess) ``repeats``
 times and prints the best run, with the median cost of each component alone; the last line
-is ``inprocess: N steps/s``. ``--graph`` also runs tailsitter_bringup.graph_bench's bare
-lockstep ring (ROS transport only) and prints its rate first. Timings depend on the
-machine's load: quote them with it.
+prints ``inprocess: N steps/s``. With ``--graph``, or with no flag, it then runs the ROS graph
+(tailsitter_bringup.graph_bench): the bare lockstep ring and a full lockstep run with the
+recorder, ending with ``bare ring: N steps/s``, ``full graph: N steps/s``, ``ratio: R``.
+Timings depend on the machine's load: quote them with it.
 """
 from __future__ import annotations
 
@@ -68,19 +69,19 @@ def inprocess_rate(phase: str, repeats: int) -> tuple[int, float]:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m tailsitter_bringup.bench", description=__doc__.splitlines()[0])
     p.add_argument("--inprocess", action="store_true", help="in-process closed loop (the default)")
-    p.add_argument("--graph", action="store_true", help="also the bare ROS lockstep ring (graph_bench)")
+    p.add_argument("--graph", action="store_true", help="also the ROS graph: bare ring, full graph, ratio (the default without --inprocess)")
     p.add_argument("--phase", choices=[ph for ph in PHASES if ph != "identification"], default="cruise")
     p.add_argument("--repeats", type=int, default=3)
     args = p.parse_args(argv)
-    if args.graph:
-        from .graph_bench import bare_ring
-
-        print(f"graph (bare lockstep ring, ROS transport only): {bare_ring():.0f} steps/s")
     for label, us in component_costs(args.phase).items():
         print(f"  {label:22s} {us:8.1f} us (median, alone)")
     steps, rate = inprocess_rate(args.phase, args.repeats)
     print(f"{args.phase}: {steps} steps, best of {args.repeats} in-process runs")
     print(f"inprocess: {rate:.0f} steps/s")
+    if args.graph or not args.inprocess:  # ends with bare ring / full graph / ratio lines
+        from .graph_bench import print_comparison
+
+        print_comparison(args.phase)
     return 0
 
 
