@@ -146,7 +146,7 @@ def _touchdown_tilt(rec: FlightRecord, c) -> float:
 
 def _bounce(rec: FlightRecord, c) -> float:
     k = touchdown_index(rec)
-    return float("inf") if k is None else float(np.max(-rec.x_true[k:, 2]))
+    return float("inf") if k is None else float(np.max(-rec.x_true[k:, 2])) + 0.0  # no "-0.0"
 
 
 def _rms_of(name: str) -> Callable[[FlightRecord, object], float]:

@@ -34,8 +34,8 @@ controller:
     climb_rate_mps: 1.0
     climb_accel_mps2: 0.5
     outer:
-      kp_pos: 1.0          # 1/s^2
-      kd_pos: 1.8          # 1/s
+      kp_pos: 2.0          # 1/s^2
+      kd_pos: 2.5          # 1/s
       max_tilt_rad: 0.15
       heading_rad: 0.0     # belly faces north, as in Table 1 (psi = 0)
   channels:
@@ -49,29 +49,29 @@ controller:
       sensitivity_output: p
       sensitivity_sign: 1
     delta_e:               # u2: rotation about body y (east): tilts the thrust north/south
-      error: {theta: 1.0, q: 0.2}
-      gains: {kp: -0.9, ki: -0.009, kd: 0.0}
+      error: {theta: 1.0, q: 0.133}
+      gains: {kp: -2.0, ki: -0.02, kd: 0.0}
       learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
-      gain_min: {kp: -1.35, ki: -0.0135, kd: -0.05}
-      gain_max: {kp: -0.45, ki: -0.0045, kd: 0.0}
+      gain_min: {kp: -3.0, ki: -0.03, kd: -0.05}
+      gain_max: {kp: -1.0, ki: -0.01, kd: 0.0}
       limits: [-0.4, 0.4]
       sensitivity_output: q
       sensitivity_sign: 1
     delta_t:               # u3: thrust along body x = up: altitude and climb rate
-      error: {h: 1.0, u: 0.9}
-      gains: {kp: 0.15, ki: 0.00075, kd: 0.0}
+      error: {h: 1.0, u: 0.45}
+      gains: {kp: 0.6, ki: 0.003, kd: 0.0}
       learning_rates: {kp: 0.1, ki: 0.001, kd: 0.001}
-      gain_min: {kp: 0.075, ki: 0.000375, kd: 0.0}
-      gain_max: {kp: 0.225, ki: 0.0015, kd: 0.05}
+      gain_min: {kp: 0.3, ki: 0.0015, kd: 0.0}
+      gain_max: {kp: 0.9, ki: 0.006, kd: 0.05}
       limits: [0.0, 1.0]
       sensitivity_output: u
       sensitivity_sign: 1
     delta_r:               # u4: rotation about body z (north in hover): tilts the thrust east/west
-      error: {psi: 1.0, r: 0.32}
-      gains: {kp: -1.8, ki: -0.018, kd: 0.0}
+      error: {psi: 1.0, r: 0.2}
+      gains: {kp: -4.5, ki: -0.045, kd: 0.0}
       learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
-      gain_min: {kp: -2.7, ki: -0.027, kd: -0.05}
-      gain_max: {kp: -0.9, ki: -0.009, kd: 0.0}
+      gain_min: {kp: -6.0, ki: -0.06, kd: -0.05}
+      gain_max: {kp: -2.0, ki: -0.02, kd: 0.0}
       limits: [-0.4, 0.4]
       sensitivity_output: r
       sensitivity_sign: 1
