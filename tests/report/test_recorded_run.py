@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import json
-import math
+import re
 import signal
 import subprocess
 import sys
@@ -13,7 +13,7 @@ from bagfactory import EXPECTED_FIGURES, PNG_MAGIC
 from replay_harness import replay_and_listen
 
 from tailsitter_bringup.bagread import iter_raw, open_bag
-from tailsitter_bringup.report import make_report
+from tailsitter_bringup.figures import UNITS
 from tailsitter_sim import topics
 
 
@@ -45,22 +45,19 @@ def recorded_cruise(tmp_path_factory):
     return out, json.loads((out / "metrics.json").read_text())
 
 
-def test_report_of_a_recorded_run_equals_its_metrics(recorded_cruise, tmp_path):
+def test_report_of_a_recorded_run_equals_its_metrics(recorded_cruise):
+    """bringup.py --report: every figure and table; the RMS values recomputed from the bag
+    equal metrics.json (the tool's own comparison, itself tested in test_report.py)."""
     run_dir, metrics = recorded_cruise
-    report = make_report(run_dir, tmp_path / "report", progress=False)
-    assert report.mismatches == []
+    text = (run_dir / "report" / "report.md").read_text()
+    assert "Every RMS value recomputed from the bag equals the run's metrics.json" in text
+    assert f"**Verdict: {metrics['verdict']}**" in text
     for key, value in metrics["tracking_rms"].items():
-        assert math.isclose(report.metrics["tracking_rms"][key], value, rel_tol=1e-9), key
-    for key, value in metrics["identification_rms"]["wnn"].items():
-        assert math.isclose(report.metrics["identification_rms"]["wnn"][key], value, rel_tol=1e-9), key
-    assert report.metrics["verdict"] == metrics["verdict"]
-    assert report.metrics["steps"] == metrics["steps"]
-    assert {f.path.name for f in report.figures} == EXPECTED_FIGURES
-    text = report.path.read_text()
-    assert (run_dir / "report" / "report.md").read_text() == text, "bringup.py --report wrote the same"
-    assert all(f"]({f.path.name})" in text and f.path.read_bytes()[:8] == PNG_MAGIC
-               for f in report.figures)
+        assert f"| {key} | {UNITS[key]} | {value:.4g} |" in text, key
     assert all(f"| {c['name']} |" in text for c in metrics["criteria"])
+    embedded = set(re.findall(r"\]\(([^)]+\.png)\)", text))
+    assert embedded == EXPECTED_FIGURES
+    assert all((run_dir / "report" / name).read_bytes()[:8] == PNG_MAGIC for name in embedded)
 
 
 def test_replay_of_a_recorded_run_delivers_every_state_in_order(recorded_cruise):

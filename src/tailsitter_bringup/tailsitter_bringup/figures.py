@@ -35,6 +35,8 @@ GROUPS = {
 }
 GROUP_TITLES = {"position": "inertial position (NED)", "velocity": "body velocity (FRD)",
                 "rates": "body rates", "attitude": "attitude (ZYX Euler)"}
+#: Graph bookkeeping on the events topic, not part of the flight: not drawn.
+GRAPH_EVENTS = ("ready",)
 _EVENT_COLORS = matplotlib.colormaps["Dark2"].colors
 
 
@@ -51,7 +53,8 @@ def _label(name: str) -> str:
 
 
 def _mark_events(axes: Sequence, events: Sequence[Event]) -> None:
-    """Vertical line per event on every subplot; one legend entry per kind on the first."""
+    """Vertical line per flight event on every subplot; one legend entry per kind on the first."""
+    events = [e for e in events if e.kind not in GRAPH_EVENTS]
     kinds = list(dict.fromkeys(e.kind for e in events))
     for ax in axes:
         labelled: set[str] = set()
@@ -71,7 +74,7 @@ def _finish(fig, axes: Sequence, events: Sequence[Event], title: str, path: Path
     """Events, title, legend, time label; write the PNG and free the figure."""
     _mark_events(axes, events)
     axes[-1].set_xlabel("time [s]")
-    axes[0].set_title(title)
+    fig.suptitle(title)
     axes[0].legend(loc="best", fontsize=8)
     fig.savefig(path, dpi=DPI)
     plt.close(fig)
@@ -112,7 +115,7 @@ def identification_figures(run: RunData, out: Path) -> list[Figure]:
 def _airspeed_altitude(series: Series) -> Series:
     """Va = |body velocity| (no wind) and h = -pd of an x13 series."""
     va = np.linalg.norm(series.values[:, 3:6], axis=1)
-    return Series(series.t, np.column_stack((va, -series.values[:, 2])), ("Va", "h"))
+    return Series(series.t_ns, np.column_stack((va, -series.values[:, 2])), ("Va", "h"))
 
 
 def tracking_figures(run: RunData, out: Path) -> list[Figure]:
