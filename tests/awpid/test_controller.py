@@ -91,9 +91,23 @@ def test_landing_cuts_the_motor_on_contact():
     controller = Controller(cfg, trim.delta)
     x = trim.x13.copy()
     x[2] = 0.0  # standing on the ground
-    out = controller.step(0.0, x, np.zeros((12, 4)))
-    assert out.events == ("motor_cut",)
+    confirm = cfg.guidance.motor_cut_confirm_steps
+    for k in range(confirm):
+        out = controller.step(k * DT, x, np.zeros((12, 4)))
+        assert out.events == (() if k < confirm - 1 else ("motor_cut",))
     assert out.command[2] == cfg.channels.delta_t.limits[0]
     again = controller.step(DT, x, np.ones((12, 4)))
     assert again.events == () and again.command[2] == cfg.channels.delta_t.limits[0]
     np.testing.assert_array_equal(again.gains, out.gains)  # no adaptation after the cut
+
+
+def test_landing_does_not_cut_the_motor_on_a_noisy_sample():
+    trim = trim_hover(Plant("vbat"))
+    cfg = load_phase("landing").controller
+    controller = Controller(cfg, trim.delta)
+    x = trim.x13.copy()
+    for k in range(50):  # 1 cm above the ground, every other sample measured 1 cm below
+        x[2] = 0.01 if k % 2 else -0.01
+        out = controller.step(k * DT, x, np.zeros((12, 4)))
+        assert out.events == ()
+    assert out.command[2] > cfg.channels.delta_t.limits[0]

@@ -124,8 +124,10 @@ class LandingGuidance(StrictModel):
     """Vertical descent holding the start position, slowing near the ground, motor cut on contact.
 
     The climb-rate reference is -descent_rate_mps above flare_altitude_m and
-    -touchdown_rate_mps below it (blended linearly in between, no step); at
-    h <= motor_cut_altitude_m the throttle is cut to its lower limit and adaptation stops.
+    -touchdown_rate_mps below it (blended linearly in between, no step); once the measured
+    h has been <= motor_cut_altitude_m for motor_cut_confirm_steps consecutive steps (so
+    that sensor noise near the ground does not cut it early) the throttle is cut to its
+    lower limit and adaptation stops.
     """
 
     kind: Literal["landing"]
@@ -134,6 +136,7 @@ class LandingGuidance(StrictModel):
     touchdown_rate_mps: float = Field(gt=0)
     climb_accel_mps2: float = Field(gt=0, description="ramp of the climb-rate reference")
     motor_cut_altitude_m: float = Field(ge=0)
+    motor_cut_confirm_steps: int = Field(ge=1)
     outer: HoverOuterLoop
 
 

@@ -85,6 +85,7 @@ class HoverGuidance:
         self.upright = upright(cfg.outer.heading_rad)
         self.profile: VerticalProfile | None = None
         self.motor_cut = False
+        self.on_ground_steps = 0  # consecutive steps at or below the motor-cut altitude
 
     def _climb_command(self, h_ref: float) -> float:
         """Climb-rate command (m/s, up positive) at the reference altitude ``h_ref``."""
@@ -105,8 +106,9 @@ class HoverGuidance:
             self.hold_ne = (p_ned[0], p_ned[1])
             self.profile = VerticalProfile(h, -v_ned[2], cfg.climb_accel_mps2, self.dt)
         h_ref, climb = self.profile.advance(self._climb_command(self.profile.h))
-        if isinstance(cfg, LandingGuidance) and h <= cfg.motor_cut_altitude_m:
-            self.motor_cut = True
+        if isinstance(cfg, LandingGuidance):
+            self.on_ground_steps = self.on_ground_steps + 1 if h <= cfg.motor_cut_altitude_m else 0
+            self.motor_cut = self.motor_cut or self.on_ground_steps >= cfg.motor_cut_confirm_steps
         hold_n, hold_e = self.hold_ne
         e_ref = hover_attitude(cfg.outer, self.gravity, self.upright, (hold_n - p_ned[0], hold_e - p_ned[1]),
                                (-v_ned[0], -v_ned[1]))

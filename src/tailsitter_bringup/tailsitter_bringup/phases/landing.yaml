@@ -37,7 +37,8 @@ controller:
     flare_altitude_m: 3.0
     touchdown_rate_mps: 0.3
     climb_accel_mps2: 3.0   # also brings Table 5's 5 m/s climb to a stop in 1.7 s
-    motor_cut_altitude_m: 0.0   # throttle cut on ground contact
+    motor_cut_altitude_m: 0.0   # throttle cut on ground contact ...
+    motor_cut_confirm_steps: 5  # ... seen on 5 consecutive steps (0.05 s)
     outer:
       kp_pos: 2.0          # 1/s^2
       kd_pos: 2.5          # 1/s
