@@ -13,7 +13,7 @@ from bagfactory import EXPECTED_FIGURES, PNG_MAGIC, write_run
 
 from tailsitter_bringup.config import load_phase
 from tailsitter_bringup.metrics import PAPER_TABLE7, FlightRecord, compute_metrics, write_metrics
-from tailsitter_bringup.report import main, make_report, rms_mismatches
+from tailsitter_bringup.report import actuator_limits, main, make_report, rms_mismatches
 from tailsitter_sim.frames import x13_from_state12
 
 
@@ -97,3 +97,11 @@ def test_missing_run_folder_exits_2(tmp_path):
                             capture_output=True, text=True, timeout=120)
     assert result.returncode == 2
     assert str(tmp_path / "nope") in result.stderr
+
+
+def test_actuator_limits_are_the_vehicles_and_the_controllers():
+    cruise = actuator_limits(load_phase("cruise"))
+    assert cruise["vehicle"]["delta_t"] == (0.0, 1.0)
+    assert cruise["vehicle"]["delta_a"][0] == -cruise["vehicle"]["delta_a"][1] > -math.pi / 2
+    assert set(cruise["controller"]) == {"delta_a", "delta_e", "delta_t", "delta_r"}
+    assert "controller" not in actuator_limits(load_phase("identification"))

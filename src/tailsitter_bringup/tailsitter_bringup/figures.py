@@ -155,8 +155,14 @@ def gains_figure(run: RunData, out: Path) -> list[Figure]:
     return [Figure(path, "Adaptive PID gains kp, ki, kd per channel")]
 
 
-def actuators_figure(run: RunData, out: Path, limits: dict[str, tuple[float, float]]) -> list[Figure]:
-    """Actuator commands with their limits (dashed) when the resolved config gives them."""
+Limits = dict[str, dict[str, tuple[float, float]]]
+"""Actuator bounds by source ("vehicle", "controller") and input name: (lower, upper)."""
+_LIMIT_STYLES = {"vehicle": {"color": "tab:red", "ls": "--"}, "controller": {"color": "tab:orange", "ls": "-."}}
+
+
+def actuators_figure(run: RunData, out: Path, limits: Limits) -> list[Figure]:
+    """Actuator commands with their limits: the vehicle's (what the plant clips to) and the
+    controller's channel bounds where given."""
     act = run.actuators
     if act is None:
         return []
@@ -165,9 +171,11 @@ def actuators_figure(run: RunData, out: Path, limits: dict[str, tuple[float, flo
     axes = list(axes[:, 0])
     for ax, name in zip(axes, act.labels):
         ax.step(act.t, act.column(name), where="post", color="k", lw=1.0, label="command")
-        for bound in limits.get(name, ()):
-            ax.axhline(bound, color="tab:red", ls="--", lw=0.8,
-                       label="limit" if bound == limits[name][0] else None)
+        for source, bounds in limits.items():
+            if name in bounds:
+                for i, bound in enumerate(bounds[name]):
+                    ax.axhline(bound, lw=0.8, label=f"{source} limit" if i == 0 else None,
+                               **_LIMIT_STYLES.get(source, {"color": "tab:gray", "ls": ":"}))
         ax.set_ylabel(_label(name))
         ax.grid(True, lw=0.3)
     path = _finish(fig, axes, run.events, "Actuator commands", out / "actuators.png")
@@ -196,7 +204,7 @@ def trajectory_figure(run: RunData, out: Path) -> list[Figure]:
     return [Figure(path, "3-D trajectory")]
 
 
-def all_figures(run: RunData, out: Path, limits: dict[str, tuple[float, float]]) -> list[Figure]:
+def all_figures(run: RunData, out: Path, limits: Limits) -> list[Figure]:
     """Every figure the run's topics allow, written into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     return [*identification_figures(run, out), *tracking_figures(run, out), *gains_figure(run, out),

@@ -24,8 +24,9 @@ from pathlib import Path
 
 from tailsitter_bringup.bagread import BagError, RunData, flight_record, read_run
 from tailsitter_bringup.config import PhaseConfig, PhaseConfigError, load_phase
-from tailsitter_bringup.figures import UNITS, Figure, all_figures
+from tailsitter_bringup.figures import UNITS, Figure, Limits, all_figures
 from tailsitter_bringup.metrics import PAPER_TABLE7, compute_metrics
+from tailsitter_sim import VehicleConfigError, load_vehicle
 from tailsitter_sim.frames import INPUT_NAMES, STATE_NAMES
 
 METRICS_FILE = "metrics.json"
@@ -88,11 +89,20 @@ def load_recorded_metrics(run_dir: Path) -> dict | None:
     return data
 
 
-def actuator_limits(config: PhaseConfig) -> dict[str, tuple[float, float]]:
-    """Actuator bounds per input name from the controller's channels (none without controller)."""
-    if config.controller is None:
-        return {}
-    return {name: tuple(ch.limits) for name, ch in zip(INPUT_NAMES, config.controller.channels.ordered())}
+def actuator_limits(config: PhaseConfig) -> Limits:
+    """The vehicle's actuator bounds (surfaces +-max in rad, throttle 0..1) and, with a
+    controller, its channel bounds; ReportError naming a vehicle that cannot be loaded."""
+    try:
+        act = load_vehicle(config.vehicle).actuators
+    except (VehicleConfigError, OSError) as exc:
+        raise ReportError(f"vehicle {config.vehicle!r} of the resolved configuration: {exc}") from None
+    limits: Limits = {"vehicle": {
+        "delta_a": (-act.delta_a_max, act.delta_a_max), "delta_e": (-act.delta_e_max, act.delta_e_max),
+        "delta_t": (0.0, 1.0), "delta_r": (-act.delta_r_max, act.delta_r_max)}}
+    if config.controller is not None:
+        limits["controller"] = {name: tuple(ch.limits)
+                                for name, ch in zip(INPUT_NAMES, config.controller.channels.ordered())}
+    return limits
 
 
 def _same_rms(a: float | None, b: float | None) -> bool:
