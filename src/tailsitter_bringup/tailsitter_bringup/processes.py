@@ -17,8 +17,8 @@ from collections.abc import Callable
 from pathlib import Path
 
 LAST_LINES = 20
-SIGINT_TIMEOUT_S = 3.0
-SIGTERM_TIMEOUT_S = 2.0
+SIGINT_TIMEOUT_S = 2.0
+SIGTERM_TIMEOUT_S = 1.5
 
 
 class NodeProcess:
