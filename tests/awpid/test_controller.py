@@ -74,15 +74,12 @@ def test_gains_adapt_within_bounds_and_reference_is_x13_shaped():
     assert ref.shape == (13,) and np.linalg.norm(ref[6:10]) == pytest.approx(1.0)
 
 
-def test_channel_sensitivity_is_screened_and_clipped():
+def test_channel_sensitivity_picks_each_channels_row():
     cfg = load_phase("cruise").controller
     controller = Controller(cfg, np.zeros(4))
-    S = np.zeros((12, 4))
-    S[6, 0] = np.nan  # p / delta_a
-    S[7, 1] = -1e6  # q / delta_e
-    S[3, 2] = 0.5  # u / delta_t
-    s = controller.channel_sensitivity(S)
-    assert s == [0.0, -cfg.sensitivity_clip, 0.5, 0.0]
+    S = np.arange(48.0).reshape(12, 4)
+    # p / delta_a, q / delta_e, u / delta_t, r / delta_r, each with sign +1
+    assert controller.channel_sensitivity(S).tolist() == [S[6, 0], S[7, 1], S[3, 2], S[8, 3]]
 
 
 def test_landing_cuts_the_motor_on_contact():

@@ -71,3 +71,17 @@ def test_no_adaptation_when_asked():
     pid.step(np.array([0.0]), np.array([1.0]))
     pid.step(np.array([1.0]), np.array([1.0]), adapt=False)
     np.testing.assert_array_equal(pid.gains, [[1.0, 1.0, 1.0]])
+
+
+def test_sensitivity_is_clipped_and_a_non_finite_one_ignored():
+    def adapted_kp(s):
+        pid = AdaptiveIncrementalPID(gains=[(1.0, 0.0, 0.0)], learning_rates=[(1.0, 0.0, 0.0)],
+                                     gain_min=[(-1e9, 0, 0)], gain_max=[(1e9, 0, 0)], u_min=[-1e9],
+                                     u_max=[1e9], u_initial=[0.0], sensitivity_clip=2.0)
+        pid.step(np.array([0.0]), np.array([0.0]))
+        pid.step(np.array([1.0]), np.array([s]))  # Gamma = 1 * clip(s), e - e1 = 1
+        return pid.gains[0, 0]
+    assert adapted_kp(1e6) == pytest.approx(1.0 + 2.0)
+    assert adapted_kp(-1e6) == pytest.approx(1.0 - 2.0)
+    assert adapted_kp(np.nan) == 1.0
+    assert adapted_kp(np.inf) == 1.0

@@ -48,8 +48,10 @@ class Controller:
         self.weights = np.array(
             [[ch.error.get(name, 0.0) for name in ERROR_NAMES] for ch in channels]
         )  # (4, 14): channel error = weights @ error signals
-        self.sensitivity_rows = [Y12_NAMES.index(ch.sensitivity_output) for ch in channels]
-        self.sensitivity_signs = [float(ch.sensitivity_sign) for ch in channels]
+        n_inputs = len(CHANNELS)  # flat index of [row_j, j] in the (12, 4) sensitivity
+        self._sensitivity_index = np.array(
+            [Y12_NAMES.index(ch.sensitivity_output) * n_inputs + j for j, ch in enumerate(channels)])
+        self._sensitivity_signs = np.array([float(ch.sensitivity_sign) for ch in channels])
         self.pid = AdaptiveIncrementalPID(
             gains=[ch.gains.as_tuple() for ch in channels],
             learning_rates=[ch.learning_rates.as_tuple() for ch in channels],
@@ -58,6 +60,7 @@ class Controller:
             u_min=[ch.limits[0] for ch in channels],
             u_max=[ch.limits[1] for ch in channels],
             u_initial=initial_command,
+            sensitivity_clip=config.sensitivity_clip,
         )
         g = config.guidance
         if isinstance(g, CruiseGuidance):
@@ -66,14 +69,9 @@ class Controller:
             self.guidance = HoverGuidance(g, config.gravity_mps2, config.dt_s)
         self._motor_cut = False
 
-    def channel_sensitivity(self, sensitivity: np.ndarray) -> list[float]:
-        """s_j = sign_j * d(y_hat[row_j])/d(u_j) per channel, non-finite -> 0, clipped to +-clip."""
-        clip = self.config.sensitivity_clip
-        out = []
-        for j, (row, sign) in enumerate(zip(self.sensitivity_rows, self.sensitivity_signs)):
-            s = sign * sensitivity.item(row, j)
-            out.append(0.0 if not math.isfinite(s) else max(-clip, min(clip, s)))
-        return out
+    def channel_sensitivity(self, sensitivity: np.ndarray) -> np.ndarray:
+        """(4,) s_j = sign_j * d(y_hat[row_j])/d(u_j); the PID bank screens and clips it."""
+        return sensitivity.take(self._sensitivity_index) * self._sensitivity_signs
 
     def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray) -> ControllerOutput:
         """u(k) from the measured state x13 (see docs/architecture.md) and the (12, 4)

@@ -9,8 +9,9 @@ identifier (the factor the printed rules drop; derivation in docs/control.md):
 
     kp += mu_kp * Gamma * (e - e1),  ki += mu_ki * Gamma * e,  kd += mu_kd * Gamma * (e - 2 e1 + e2)
 
-Gains are clipped to [gain_min, gain_max]; a channel whose previous output sat on an actuator
-limit does not adapt. Anti-windup is structural: u(k-1) is the *clipped* previous output, so
+Gains are clipped to [gain_min, gain_max]; the sensitivity is clipped to +-sensitivity_clip
+(a non-finite one counts as 0); a channel whose previous output sat on an actuator limit does
+not adapt. Anti-windup is structural: u(k-1) is the *clipped* previous output, so
 there is no integrator state to wind up while the actuator saturates.
 
 The per-sample arithmetic is one numba kernel (no fastmath: IEEE-exact, the same numbers in
@@ -23,14 +24,15 @@ from numba import njit
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
-def _step(gains, mu, gain_min, gain_max, u_min, u_max, u, e, e1, e2, s, adapt):
+def _step(gains, mu, gain_min, gain_max, u_min, u_max, u, e, e1, e2, s, s_clip, adapt):
     """Eqs 33-35 then eq 32 for every channel, in place on ``gains``, ``u``, ``e1``, ``e2``."""
     for j in range(u.shape[0]):
         r0 = e[j] - e1[j]  # increments of kp, ki, kd in eq 32
         r1 = e[j]
         r2 = e[j] - 2.0 * e1[j] + e2[j]
         if adapt and u_min[j] < u[j] < u_max[j]:  # frozen while the actuator saturates
-            gamma = e[j] * s[j]  # persistent signal
+            s_j = min(max(s[j], -s_clip), s_clip) if np.isfinite(s[j]) else 0.0
+            gamma = e[j] * s_j  # persistent signal
             gains[j, 0] = min(max(gains[j, 0] + mu[j, 0] * gamma * r0, gain_min[j, 0]), gain_max[j, 0])
             gains[j, 1] = min(max(gains[j, 1] + mu[j, 1] * gamma * r1, gain_min[j, 1]), gain_max[j, 1])
             gains[j, 2] = min(max(gains[j, 2] + mu[j, 2] * gamma * r2, gain_min[j, 2]), gain_max[j, 2])
@@ -47,7 +49,9 @@ class AdaptiveIncrementalPID:
     sample: ki = Ki_continuous * dt, kd = Kd_continuous / dt.
     """
 
-    def __init__(self, gains, learning_rates, gain_min, gain_max, u_min, u_max, u_initial) -> None:
+    def __init__(self, gains, learning_rates, gain_min, gain_max, u_min, u_max, u_initial,
+                 sensitivity_clip: float = np.inf) -> None:
+        self.sensitivity_clip = float(sensitivity_clip)
         self.gains = np.array(gains, dtype=float)
         self.learning_rates = np.array(learning_rates, dtype=float)
         self.gain_min = np.array(gain_min, dtype=float)
@@ -78,5 +82,5 @@ class AdaptiveIncrementalPID:
         if self.e1 is None:
             self.e1, self.e2 = e.copy(), e.copy()
         _step(self.gains, self.learning_rates, self.gain_min, self.gain_max, self.u_min, self.u_max,
-              self.u, e, self.e1, self.e2, np.asarray(s, dtype=float), adapt)
+              self.u, e, self.e1, self.e2, np.asarray(s, dtype=float), self.sensitivity_clip, adapt)
         return self.u.copy()
