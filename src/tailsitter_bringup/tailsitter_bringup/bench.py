@@ -68,7 +68,7 @@ def inprocess_rate(phase: str, repeats: int) -> tuple[int, float]:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m tailsitter_bringup.bench", description=__doc__.splitlines()[0])
-    p.add_argument("--inprocess", action="store_true", help="in-process closed loop (the default)")
+    p.add_argument("--inprocess", action="store_true", help="only the in-process closed loop (no ROS graph)")
     p.add_argument("--graph", action="store_true", help="also the ROS graph: bare ring, full graph, ratio (the default without --inprocess)")
     p.add_argument("--phase", choices=[ph for ph in PHASES if ph != "identification"], default="cruise")
     p.add_argument("--repeats", type=int, default=3)
