@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import math
 import subprocess
@@ -105,3 +106,14 @@ def test_actuator_limits_are_the_vehicles_and_the_controllers():
     assert cruise["vehicle"]["delta_a"][0] == -cruise["vehicle"]["delta_a"][1] > -math.pi / 2
     assert set(cruise["controller"]) == {"delta_a", "delta_e", "delta_t", "delta_r"}
     assert "controller" not in actuator_limits(load_phase("identification"))
+
+
+def test_events_are_listed_one_row_per_kind(synthetic_run):
+    from tailsitter_bringup.bagread import Event, read_run
+    from tailsitter_bringup.report import _events_table
+
+    run = read_run(synthetic_run.path, progress=False)
+    guard = tuple(Event(0.01 * k, "identifier_guard:wnn", "{}") for k in range(500))
+    rows = _events_table(dataclasses.replace(run, events=run.events + guard))
+    assert "| identifier_guard:wnn | 500 | 0 | 4.99 | `{}` |" in rows
+    assert sum(row.startswith("| rejected_input | 1 |") for row in rows) == 1

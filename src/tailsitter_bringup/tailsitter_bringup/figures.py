@@ -37,6 +37,7 @@ GROUP_TITLES = {"position": "inertial position (NED)", "velocity": "body velocit
                 "rates": "body rates", "attitude": "attitude (ZYX Euler)"}
 #: Graph bookkeeping on the events topic, not part of the flight: not drawn.
 GRAPH_EVENTS = ("ready",)
+MAX_EVENT_LINES = 10
 _EVENT_COLORS = matplotlib.colormaps["Dark2"].colors
 
 
@@ -53,21 +54,33 @@ def _label(name: str) -> str:
 
 
 def _mark_events(axes: Sequence, events: Sequence[Event]) -> None:
-    """Vertical line per flight event on every subplot; one legend entry per kind on the first."""
-    events = [e for e in events if e.kind not in GRAPH_EVENTS]
-    kinds = list(dict.fromkeys(e.kind for e in events))
+    """Flight events on every subplot, one legend entry per kind on the first: a dotted line
+    per event, or for a kind with more than MAX_EVENT_LINES a shaded span from its first to
+    its last occurrence."""
+    by_kind: dict[str, list[float]] = {}
+    for e in events:
+        if e.kind not in GRAPH_EVENTS:
+            by_kind.setdefault(e.kind, []).append(e.t)
     for ax in axes:
-        labelled: set[str] = set()
-        for e in events:
-            color = _EVENT_COLORS[kinds.index(e.kind) % len(_EVENT_COLORS)]
-            first = ax is axes[0] and e.kind not in labelled
-            ax.axvline(e.t, color=color, lw=0.8, ls=":", label=e.kind if first else None)
-            labelled.add(e.kind)
+        for i, (kind, times) in enumerate(by_kind.items()):
+            color = _EVENT_COLORS[i % len(_EVENT_COLORS)]
+            first = ax is axes[0]
+            if len(times) > MAX_EVENT_LINES:
+                ax.axvspan(min(times), max(times), color=color, alpha=0.12, lw=0,
+                           label=f"{kind} ({len(times)}x)" if first else None)
+                continue
+            for j, t in enumerate(times):
+                ax.axvline(t, color=color, lw=0.8, ls=":", label=kind if first and j == 0 else None)
 
 
 def _column(series: Series, name: str) -> np.ndarray:
+    """A column to plot; roll and yaw read from a quaternion (within [-pi, pi]) are unwrapped
+    so a crossing of +-pi is not drawn as a jump. Estimates outside that range are the
+    network's own values and are drawn as they are."""
     values = series.column(name)
-    return np.unwrap(values) if name in ("phi", "psi") else values
+    if name in ("phi", "psi") and np.all(np.abs(values) <= np.pi):
+        return np.unwrap(values)
+    return values
 
 
 def _finish(fig, axes: Sequence, events: Sequence[Event], title: str, path: Path) -> Path:

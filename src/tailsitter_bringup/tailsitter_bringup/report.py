@@ -138,6 +138,16 @@ def _table(header: Sequence[str], rows: Sequence[Sequence]) -> list[str]:
     return lines + [""]
 
 
+def _events_table(run: RunData) -> list[str]:
+    """One row per event kind, in order of first occurrence: count, first and last time and
+    the first message (a kind can occur at every step, e.g. an identifier guard)."""
+    kinds: dict[str, list] = {}
+    for e in run.events:
+        kinds.setdefault(e.kind, []).append(e)
+    return _table(["kind", "count", "first t [s]", "last t [s]", "first message"],
+                  [(kind, len(es), es[0].t, es[-1].t, f"`{es[0].text}`") for kind, es in kinds.items()])
+
+
 def render_markdown(run: RunData, metrics: dict, recorded: dict | None, mismatches: list[str],
                     figures: list[Figure], out_dir: Path) -> str:
     phase = metrics["phase"]
@@ -185,8 +195,7 @@ def render_markdown(run: RunData, metrics: dict, recorded: dict | None, mismatch
     lines += ["Paper Table 7 values were digitised by the paper's authors from their plots (no "
               "units given; read as m and rad). Only the rows with an entry compare like with "
               "like for this phase.", "", "## Events", ""]
-    lines += (_table(["t [s]", "kind", "message"], [(e.t, e.kind, f"`{e.text}`") for e in run.events])
-              if run.events else ["No events recorded.", ""])
+    lines += _events_table(run) if run.events else ["No events recorded.", ""]
     lines += ["## Figures", ""]
     for fig in figures:
         lines += [f"![{fig.caption}]({fig.path.relative_to(out_dir).as_posix()})", "", f"*{fig.caption}.*", ""]
