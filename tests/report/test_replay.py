@@ -102,3 +102,33 @@ def test_bad_run_dir_exits_2(tmp_path, make):
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
     assert str(run_dir) in result.stderr
+
+
+def test_start_and_duration_select_the_recorded_window(short_bag):
+    from tailsitter_bringup.bagread import iter_raw, open_bag
+    from tailsitter_bringup.replay import play_window
+
+    bag, recorded = short_bag
+    options = ReplayOptions(run_dir=bag, start_s=0.5, duration_s=0.5)
+    with open_bag(bag) as reader:
+        start_ns, stop_ns = play_window(reader.start_time, options)
+        played = [ns for _, ns, _ in iter_raw(reader, reader.connections, start_ns, stop_ns)]
+    t0 = min(m.t_ns for m in recorded)
+    assert played == sorted(m.t_ns for m in recorded if t0 + 5e8 <= m.t_ns < t0 + 1e9)
+    assert played, "the window is not empty"
+
+
+@pytest.mark.ros
+def test_loop_plays_again_until_stopped(short_bag):
+    bag, recorded = short_bag
+    stop = threading.Event()
+    result: list[int] = []
+    worker = threading.Thread(target=lambda: result.append(
+        replay(ReplayOptions(run_dir=bag, rate=20.0, loop=True), stop)))
+    worker.start()
+    try:
+        time.sleep(1.0)  # 2 s of recording at rate 20: ~0.1 s per pass
+    finally:
+        stop.set()
+        worker.join(timeout=30)
+    assert result and result[0] > 2 * len(recorded)

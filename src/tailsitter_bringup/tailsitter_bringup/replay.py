@@ -193,6 +193,12 @@ class _Player:
             pub.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))
 
 
+def play_window(bag_start_ns: int, options: ReplayOptions) -> tuple[int, int | None]:
+    """[start, stop) in log time (ns) of ``--start`` / ``--duration`` (stop None: to the end)."""
+    start_ns = bag_start_ns + round(options.start_s * 1e9)
+    return start_ns, None if options.duration_s is None else start_ns + round(options.duration_s * 1e9)
+
+
 def replay(options: ReplayOptions, stop: threading.Event | None = None) -> int:
     """Replay ``options.run_dir``; return the number of messages published (all loops)."""
     if options.rate <= 0:
@@ -204,8 +210,7 @@ def replay(options: ReplayOptions, stop: threading.Event | None = None) -> int:
         connections = select_connections(reader.connections, options.topics, options.run_dir)
         for c in connections:
             message_class(c.msgtype)
-        start_ns = reader.start_time + int(options.start_s * 1e9)
-        stop_ns = None if options.duration_s is None else start_ns + int(options.duration_s * 1e9)
+        start_ns, stop_ns = play_window(reader.start_time, options)
 
         import rclpy
         from rclpy.signals import SignalHandlerOptions
