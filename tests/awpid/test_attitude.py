@@ -64,3 +64,18 @@ def test_hover_outer_loop_tilts_thrust_toward_the_position_error():
     x_axis = rotate(hover_attitude(outer, 9.81, up, (100.0, 0.0), (0.0, 0.0)), (1.0, 0.0, 0.0))
     assert x_axis[0] > 0 and abs(x_axis[1]) < 1e-12  # toward north
     assert math.acos(-x_axis[2]) == pytest.approx(0.3)  # limited to max_tilt_rad
+
+
+def test_cruise_stall_limiter_caps_the_pitch_reference():
+    from tailsitter_awpid.guidance import CruiseHoldGuidance
+    from tailsitter_bringup.config import load_phase
+
+    cfg = load_phase("cruise").controller.guidance
+    guidance = CruiseHoldGuidance(cfg)
+    guidance.reference(0.0, (0.0, 0.0, -10.0), (7.0, 0.0, 0.0), tuple(quaternion_from_euler(0, 0, 0)))
+    theta, alpha = 0.1, 0.3  # nose 0.1 rad up, but flying at alpha 0.3 rad (sinking fast)
+    e = tuple(quaternion_from_euler(0.0, theta, 0.0))
+    v_ned = rotate(e, (7.0 * math.cos(alpha), 0.0, 7.0 * math.sin(alpha)))
+    ref = guidance.reference(0.01, (0.0, 0.0, -9.0), v_ned, e)  # 1 m low: the altitude loop wants nose up
+    theta_ref = euler_from_quaternion(ref.e)[1]
+    assert theta_ref == pytest.approx(theta + cfg.max_alpha_rad - alpha)

@@ -55,7 +55,8 @@ def test_phase_succeeds_nominal(phase):
 # Known misses, kept failing in the verdict (README, Flight results; docs/control.md, Limits).
 # strict: the day they pass, these tests fail until the marks are removed.
 MISSES = {
-    "cruise": "rms_airspeed_error 0.71 m/s > 0.2: x13 has no air data, the controller holds ground speed",
+    "cruise": "rms_airspeed_error 0.90 m/s > 0.2 (x13 has no air data, the controller holds ground speed), "
+              "rms_altitude_error 0.69 m > 0.5",
     "landing": "horizontal_drift 1.42 m > 1 m: one gust excursion at 39 s in the tail-first descent",
 }
 

@@ -75,6 +75,12 @@ def yaw_of(e: Quat) -> float:
     return math.atan2(2.0 * (e0 * e3 + e1 * e2), e0 * e0 + e1 * e1 - e2 * e2 - e3 * e3)
 
 
+def pitch_of(e: Quat) -> float:
+    """ZYX pitch theta (rad), in [-pi/2, pi/2]."""
+    e0, e1, e2, e3 = e
+    return math.asin(max(-1.0, min(1.0, 2.0 * (e0 * e2 - e1 * e3))))
+
+
 def wrap_angle(angle: float) -> float:
     """Wrap to [-pi, pi)."""
     return (angle + math.pi) % (2.0 * math.pi) - math.pi

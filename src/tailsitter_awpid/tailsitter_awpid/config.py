@@ -143,8 +143,9 @@ class LandingGuidance(StrictModel):
 class CruiseGuidance(StrictModel):
     """Straight and level: hold airspeed, the start altitude and heading.
 
-    Outer loops: theta_ref = theta_trim + kp_h (h_ref - h) - kd_h hdot (limited),
-    phi_ref = kp_psi * wrap(psi_ref - psi) (limited).
+    Outer loops: theta_ref = theta_trim + kp_h (h_ref - h) - kd_h hdot (limited), and never
+    more than theta + (max_alpha_rad - alpha) with alpha = atan2(w, u) of the measured body
+    velocity (a stall limiter); phi_ref = kp_psi * wrap(psi_ref - psi) (limited).
     """
 
     kind: Literal["cruise"]
@@ -153,6 +154,7 @@ class CruiseGuidance(StrictModel):
     kp_h: float = Field(ge=0, description="rad/m")
     kd_h: float = Field(ge=0, description="rad s/m")
     max_pitch_offset_rad: float = Field(gt=0)
+    max_alpha_rad: float = Field(gt=0, description="stall limiter on the pitch reference")
     kp_psi: float = Field(ge=0, description="rad/rad")
     max_bank_rad: float = Field(gt=0)
 

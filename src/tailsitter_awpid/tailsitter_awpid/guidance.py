@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 from tailsitter_sim.frames import quaternion_from_euler
 
-from .attitude import Quat, Vec3, multiply, tilt_from_up, wrap_angle, yaw_of
+from .attitude import Quat, Vec3, multiply, pitch_of, rotate_inverse, tilt_from_up, wrap_angle, yaw_of
 from .config import CruiseGuidance, HoverOuterLoop, LandingGuidance, TakeoffGuidance
 
 
@@ -133,8 +133,12 @@ class CruiseHoldGuidance:
         h, hdot = -p_ned[2], -v_ned[2]
         pitch_offset = cfg.kp_h * (h_ref - h) - cfg.kd_h * hdot
         pitch_offset = min(cfg.max_pitch_offset_rad, max(-cfg.max_pitch_offset_rad, pitch_offset))
+        theta_ref = cfg.theta_trim_rad + pitch_offset
+        v_body = rotate_inverse(e, v_ned)
+        alpha = math.atan2(v_body[2], v_body[0])  # over ground: x13 has no air data
+        theta_ref = min(theta_ref, pitch_of(e) + cfg.max_alpha_rad - alpha)  # stall limiter
         phi_ref = min(cfg.max_bank_rad, max(-cfg.max_bank_rad, cfg.kp_psi * wrap_angle(psi_ref - psi)))
-        e_ref = tuple(quaternion_from_euler(phi_ref, cfg.theta_trim_rad + pitch_offset, psi_ref).tolist())
+        e_ref = tuple(quaternion_from_euler(phi_ref, theta_ref, psi_ref).tolist())
         vn, ve = cfg.airspeed_mps * math.cos(psi_ref), cfg.airspeed_mps * math.sin(psi_ref)
         p_ref = (p0[0] + vn * (t - t0), p0[1] + ve * (t - t0), -h_ref)
         return Reference(p_ref, (vn, ve, 0.0), e_ref, cfg.airspeed_mps, h_ref)

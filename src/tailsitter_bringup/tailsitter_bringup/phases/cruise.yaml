@@ -38,6 +38,7 @@ controller:
     kp_h: 0.15                # rad/m
     kd_h: 0.25                # rad s/m
     max_pitch_offset_rad: 0.12  # keeps alpha clear of the stall (alpha0 = 0.2 rad) in gusts
+    max_alpha_rad: 0.14       # stall limiter: pitch reference keeps alpha below 8 deg (stall 11.5)
     kp_psi: 0.5               # rad of bank per rad of heading error
     max_bank_rad: 0.3
   channels:
