@@ -121,8 +121,10 @@ class SyntheticRun:
     events: tuple[tuple[float, str], ...]
 
 
-def write_run(path: Path, steps: int = 200, rate_hz: float = 100.0, seed: int = 0) -> SyntheticRun:
-    """A cruise-like run on every project topic, 100 Hz lockstep layout, seeded noise."""
+def write_run(path: Path, steps: int = 200, rate_hz: float = 100.0, seed: int = 0,
+              lost_commands: Sequence[int] = ()) -> SyntheticRun:
+    """A cruise-like run on every project topic, 100 Hz lockstep layout, seeded noise; the
+    actuator messages of the steps ``lost_commands`` are left out (a recorder that lost them)."""
     from tailsitter_sim import topics as T
     from tailsitter_sim.frames import INPUT_NAMES as CHANNELS
     from tailsitter_sim.frames import STATE_NAMES, state12_from_x13, x13_from_state12
@@ -162,9 +164,11 @@ def write_run(path: Path, steps: int = 200, rate_hz: float = 100.0, seed: int = 
             Recorded(T.WNN_ERROR, ns + 1, multiarray(y[k] - estimate[k], [("output", STATE_NAMES)])),
             Recorded(T.REFERENCE, ns + 2, odometry(ns, x13_from_state12(reference[k]))),
             Recorded(T.AWPID_GAINS, ns + 2, multiarray(gains[k], [("channel", CHANNELS), ("gain", ("kp", "ki", "kd"))])),
-            Recorded(T.ACTUATORS, ns + 3, msg("sensor_msgs/msg/JointState", header=header(ns), name=list(CHANNELS),
-                                              position=delta[k], velocity=np.zeros(0), effort=np.zeros(0))),
         ]
+        if k not in lost_commands:
+            recorded.append(Recorded(T.ACTUATORS, ns + 3, msg(
+                "sensor_msgs/msg/JointState", header=header(ns), name=list(CHANNELS), position=delta[k],
+                velocity=np.zeros(0), effort=np.zeros(0))))
     for te, kind in events:
         ns = int(round(te * 1e9))
         recorded.append(Recorded(T.EVENTS, ns + 4, msg("std_msgs/msg/String", data=json.dumps({"kind": kind, "node": "sim", "t": te}))))

@@ -117,3 +117,12 @@ def test_events_are_listed_one_row_per_kind(synthetic_run):
     rows = _events_table(dataclasses.replace(run, events=run.events + guard))
     assert "| identifier_guard:wnn | 500 | 0 | 4.99 | `{}` |" in rows
     assert sum(row.startswith("| rejected_input | 1 |") for row in rows) == 1
+
+
+def test_a_recording_that_lost_commands_says_so(tmp_path):
+    run = write_run(tmp_path / "lossy", lost_commands=range(50, 60))
+    _run_folder(run)
+    report = make_report(run.path, tmp_path / "out", progress=False)
+    assert report.metrics["steps"] == 190
+    assert ("**Incomplete recording:** 10 recorded states have no recorded answer "
+            "(first at t = 0.5 s, last at t = 0.59 s)") in report.path.read_text()

@@ -320,6 +320,16 @@ def _columns(series: Series, names: Iterable[str]) -> Series:
     return Series(series.t_ns, series.values[:, [series.labels.index(n) for n in names]], tuple(names))
 
 
+def answered_stamps(run: RunData) -> np.ndarray:
+    """The state stamps (ns) that have a recorded command and, where those topics are
+    recorded, a measured state, a reference, gains and an estimate: the steps of the run.
+    A state without them is a step the recording lost (or the last, unanswered state)."""
+    if run.actuators is None:
+        raise BagError(f"{run.source}: no {ACTUATORS} messages, so no step was answered")
+    series = (run.measured, run.actuators, run.reference, run.gains, run.wnn_y12())
+    return functools.reduce(np.intersect1d, [run.state.t_ns] + [s.t_ns for s in series if s is not None])
+
+
 def flight_record(run: RunData, identifier: str = "wnn") -> FlightRecord:
     """The ``metrics.FlightRecord`` of a recording, for ``metrics.compute_metrics``.
 
@@ -328,13 +338,9 @@ def flight_record(run: RunData, identifier: str = "wnn") -> FlightRecord:
     ``estimates[identifier]`` is ``RunData.wnn_y12``; ``Va`` is |body velocity| of the true
     state, the true airspeed only without wind (the bag has no wind).
     """
-    if run.actuators is None:
-        raise BagError(f"{run.source}: no {ACTUATORS} messages, so no step was answered")
     measured = run.measured or run.state
     estimate = run.wnn_y12()
-    stamps = [run.state.t_ns, measured.t_ns, run.actuators.t_ns]
-    stamps += [s.t_ns for s in (run.reference, run.gains, estimate) if s is not None]
-    t_ns = functools.reduce(np.intersect1d, stamps)
+    t_ns = answered_stamps(run)
     if len(t_ns) == 0:
         raise BagError(f"{run.source}: no state stamp has a command answering it")
     x_true = _rows_at(run.state, t_ns)

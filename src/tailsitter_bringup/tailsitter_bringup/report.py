@@ -22,7 +22,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from tailsitter_bringup.bagread import BagError, RunData, flight_record, read_run
+import numpy as np
+
+from tailsitter_bringup.bagread import NS_PER_S, BagError, RunData, answered_stamps, flight_record, read_run
 from tailsitter_bringup.config import PhaseConfig, PhaseConfigError, load_phase
 from tailsitter_bringup.figures import UNITS, Figure, Limits, all_figures
 from tailsitter_bringup.metrics import PAPER_TABLE7, compute_metrics
@@ -149,7 +151,9 @@ def _events_table(run: RunData) -> list[str]:
 
 
 def render_markdown(run: RunData, metrics: dict, recorded: dict | None, mismatches: list[str],
-                    figures: list[Figure], out_dir: Path) -> str:
+                    figures: list[Figure], out_dir: Path, lost: np.ndarray) -> str:
+    """report.md; ``lost``: times (s) of recorded states before the last without the command
+    (or reference, estimate) answering them, i.e. steps the recording lost."""
     phase = metrics["phase"]
     source = recorded or metrics
     lines = [f"# Run report: {phase}", "",
@@ -160,6 +164,13 @@ def render_markdown(run: RunData, metrics: dict, recorded: dict | None, mismatch
              f"**Verdict: {metrics['verdict']}** (recomputed from the recording)."]
     if recorded is not None and recorded.get("verdict") != metrics["verdict"]:
         lines.append(f"The run's {METRICS_FILE} says **{recorded.get('verdict')}**.")
+    if len(lost):
+        lines += ["", f"**Incomplete recording:** {len(lost)} recorded states have no recorded "
+                  f"answer (first at t = {lost[0]:g} s, last at t = {lost[-1]:g} s); the report "
+                  f"leaves those steps out and uses the other {metrics['steps']}."]
+    if recorded is not None and recorded.get("steps") != metrics["steps"]:
+        lines += ["", f"The run's {METRICS_FILE} covers {recorded.get('steps')} steps, the "
+                  f"recording {metrics['steps']}: its values differ."]
     lines += ["", "## Criteria", ""]
     lines += _table(["criterion", "value", "threshold", "unit", "passed"],
                     [(c["name"], c["value"], c["threshold"], c["unit"], c["passed"])
@@ -215,6 +226,7 @@ def make_report(run_dir: str | Path, out_dir: str | Path | None = None,
         raise ReportError(f"{run_dir}: resolved configuration: {exc}") from None
     recorded = load_recorded_metrics(run_dir)
     rec = flight_record(run, identifier=config.identifiers.drive)
+    lost = np.setdiff1d(run.state.t_ns[:-1], answered_stamps(run)) / NS_PER_S
     metrics = compute_metrics(rec, config.criteria, config.phase,
                               backend=(recorded or {}).get("backend", "unknown"),
                               seed=(recorded or {}).get("seed"),
@@ -222,7 +234,7 @@ def make_report(run_dir: str | Path, out_dir: str | Path | None = None,
     mismatches = rms_mismatches(metrics, recorded) if recorded is not None else []
     figures = all_figures(run, out, actuator_limits(config))
     path = out / REPORT_FILE
-    path.write_text(render_markdown(run, metrics, recorded, mismatches, figures, out) + "\n")
+    path.write_text(render_markdown(run, metrics, recorded, mismatches, figures, out, lost) + "\n")
     return Report(path, figures, metrics, recorded, mismatches)
 
 
