@@ -26,12 +26,13 @@ def linear_sensitivity(plant, x13, delta):
 
 
 def fly(phase, x0, u0, seconds, sensitivity=None):
+    """Fly the phase's controller on the plant; ``sensitivity`` is an array or a callable of k."""
     plant = Plant("vbat")
     controller = Controller(load_phase(phase).controller, u0)
     S = linear_sensitivity(plant, x0, u0) if sensitivity is None else sensitivity
     x, outs = x0.copy(), []
     for k in range(int(seconds / DT)):
-        out = controller.step(k * DT, x, S)
+        out = controller.step(k * DT, x, S(k) if callable(S) else S)
         outs.append(out)
         x = plant.rk4_step(x, out.command, DT)
     return x, outs
@@ -108,3 +109,23 @@ def test_landing_does_not_cut_the_motor_on_a_noisy_sample():
         out = controller.step(k * DT, x, np.zeros((12, 4)))
         assert out.events == ()
     assert out.command[2] > cfg.channels.delta_t.limits[0]
+
+
+def test_an_uninformative_sensitivity_cannot_destabilise_the_loop():
+    # In closed loop the identifiers' d(y_hat)/du often has the wrong sign (docs/control.md);
+    # with a random one ten times the plant's true magnitude, the bounded adaptation must
+    # still fly the Table 3 cruise.
+    plant = Plant("vbat")
+    trim = trim_level(plant, 7.2)
+    rng = np.random.default_rng(5)
+    noise = rng.normal(scale=5.0, size=(1000, 12, 4))
+    x0 = np.array([0, 0, -10.0, 7.2, 0, 0, 1, 0, 0, 0, 0, 0, 0])
+    x, outs = fly("cruise", x0, trim.delta, 10.0, lambda k: noise[k])
+    assert -x[2] == pytest.approx(10.0, abs=0.1)
+    assert np.linalg.norm(x[3:6]) == pytest.approx(7.2, abs=0.05)
+    cfg = load_phase("cruise").controller
+    gains = np.array([o.gains for o in outs])
+    assert np.any(gains[-1] != gains[0])
+    lo = np.array([c.gain_min.as_tuple() for c in cfg.channels.ordered()])
+    hi = np.array([c.gain_max.as_tuple() for c in cfg.channels.ordered()])
+    assert np.all(gains >= lo) and np.all(gains <= hi)
