@@ -132,3 +132,17 @@ def test_loop_plays_again_until_stopped(short_bag):
         stop.set()
         worker.join(timeout=30)
     assert result and result[0] > 2 * len(recorded)
+
+
+def test_a_type_without_python_package_is_rejected_naming_it(tmp_path):
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    store = get_typestore(Stores.ROS2_KILTED)
+    store.register(get_types_from_msg("float64 value", "nowhere_msgs/msg/Gadget"))
+    with Writer(tmp_path / "custom", version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        conn = writer.add_connection("/gadget", "nowhere_msgs/msg/Gadget", typestore=store)
+        gadget = store.types["nowhere_msgs/msg/Gadget"](value=1.0)
+        writer.write(conn, 1, store.serialize_cdr(gadget, "nowhere_msgs/msg/Gadget"))
+    with pytest.raises(BagError, match="nowhere_msgs/msg/Gadget"):
+        replay(ReplayOptions(run_dir=tmp_path / "custom"))
