@@ -78,7 +78,8 @@ def test_nan_command_is_rejected_reported_and_the_flight_goes_on(tmp_path, bring
     sent = []
 
     def answer_with_nan(msg):
-        if len(sent) < 3 and msg.header.stamp.sec >= 1:  # three NaN commands after 1 s
+        matched = publisher.get_subscription_count() >= 3  # sim, wnn_id and the recorder
+        if matched and len(sent) < 3 and msg.header.stamp.sec >= 1:  # three NaNs after 1 s
             publisher.publish(ros_io.actuators_message(
                 [math.nan, 0.0, 0.5, 0.0], ros_io.stamp_ns(msg.header.stamp)))
             sent.append(ros_io.stamp_ns(msg.header.stamp))

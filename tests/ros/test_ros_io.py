@@ -97,3 +97,18 @@ def test_flatten_unflatten_round_trip():
 def test_unflatten_names_a_gap_in_indices():
     with pytest.raises(ValueError, match="indices"):
         unflatten({"c.w.0.kp": 1.0, "c.w.2.kp": 1.0}, "c")
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_odometry_cdr_fast_path_equals_rclpy(seed):
+    rng = np.random.default_rng(seed)
+    x13 = rng.normal(size=13) * 10.0 ** rng.integers(-300, 300, size=13)
+    t_ns = int(rng.integers(0, 2**40))
+    cdr = ros_io.odometry_cdr(x13, t_ns)
+    assert cdr == serialize_message(ros_io.odometry_from_x13(x13, t_ns))
+    stamp, decoded = ros_io.x13_from_odometry_cdr(cdr)
+    assert stamp == t_ns and np.array_equal(decoded, x13)
+    other = ros_io.odometry_from_x13(x13, t_ns)
+    other.header.frame_id, other.child_frame_id = "odom", "a_much_longer_child_frame"
+    stamp, decoded = ros_io.x13_from_odometry_cdr(serialize_message(other))
+    assert stamp == t_ns and np.array_equal(decoded, x13)

@@ -88,16 +88,15 @@ class AwpidNode(ros_io.GraphNode):
         self._actuators = self.publisher(topics.ACTUATORS)
         self._reference = self.publisher(topics.REFERENCE)
         self._gains = self.publisher(topics.AWPID_GAINS)
-        self._msgs = (ros_io.JointState(), ros_io.Odometry(),
-                      ros_io.multiarray(np.ones((4, 3)), ros_io.GAIN_AXES))
-        self.subscription(topics.STATE_MEASURED, self._on_state)
+        self._msgs = (ros_io.JointState(), ros_io.multiarray(np.ones((4, 3)), ros_io.GAIN_AXES))
+        self.subscription(topics.STATE_MEASURED, self._on_state, raw=True)
         self.subscription(topics.WNN_SENSITIVITY, self._on_sensitivity)
         self._states: collections.deque = collections.deque()
         self._sensitivities: collections.deque = collections.deque()
         self.start_ready_check()
 
-    def _on_state(self, msg) -> None:
-        self._states.append((ros_io.stamp_ns(msg.header.stamp), ros_io.x13_from_odometry(msg)))
+    def _on_state(self, cdr: bytes) -> None:
+        self._states.append(ros_io.x13_from_odometry_cdr(cdr))
         self._drain()
 
     def _on_sensitivity(self, msg) -> None:
@@ -110,11 +109,10 @@ class AwpidNode(ros_io.GraphNode):
             sensitivity = self._sensitivities.popleft()
             t = self.core.time_of(stamp)
             out = self.core.step(t, x13, sensitivity)
-            actuators_msg, reference_msg, gains_msg = self._msgs
+            actuators_msg, gains_msg = self._msgs
             self._actuators.publish(ros_io.actuators_message(out.command, stamp, actuators_msg))
             if out.reference is not None:  # observers only: after the command
-                self._reference.publish(
-                    ros_io.odometry_from_x13(out.reference, stamp, reference_msg))
+                self._reference.publish(ros_io.odometry_cdr(out.reference, stamp))
                 self._gains.publish(ros_io.multiarray(out.gains, ros_io.GAIN_AXES, gains_msg))
             for name in out.events:
                 self.event(name, t, origin=CONTROLLER_ORIGIN)

@@ -102,7 +102,7 @@ class SimNode(ros_io.GraphNode):
         self.lockstep_timeout_s = float(self.param("lockstep_timeout_s", 10.0))
         self._pub = {name: self.publisher(name) for name in
                      (topics.CLOCK, topics.STATE, topics.STATE_MEASURED, topics.EULER, topics.IMU)}
-        self._msgs = (ros_io.Odometry(), ros_io.Odometry(), ros_io.Vector3Stamped(), ros_io.Imu())
+        self._msgs = (ros_io.Vector3Stamped(), ros_io.Imu())  # refilled every step
         self.subscription(topics.ACTUATORS, self._on_actuators)
         self.subscription(topics.EVENTS, self._on_event)
         self._ready_nodes: set[str] = set()
@@ -149,14 +149,14 @@ class SimNode(ros_io.GraphNode):
         x_meas = self.core.measured_x13()
         msgs = self._msgs
         pub = self._pub
-        pub[topics.STATE_MEASURED].publish(ros_io.odometry_from_x13(x_meas, t_ns, msgs[0]))
+        pub[topics.STATE_MEASURED].publish(ros_io.odometry_cdr(x_meas, t_ns))
         self.awaiting_since = time.monotonic()
         pub[topics.CLOCK].publish(ros_io.clock_message(t_ns))
-        pub[topics.STATE].publish(ros_io.odometry_from_x13(self.core.true_x13(), t_ns, msgs[1]))
-        pub[topics.EULER].publish(ros_io.euler_message(self.core.euler(), t_ns, msgs[2]))
+        pub[topics.STATE].publish(ros_io.odometry_cdr(self.core.true_x13(), t_ns))
+        pub[topics.EULER].publish(ros_io.euler_message(self.core.euler(), t_ns, msgs[0]))
         gyro, specific_force = self.core.imu()
         pub[topics.IMU].publish(
-            ros_io.imu_message(x_meas[QUATERNION], gyro, specific_force, t_ns, msgs[3]))
+            ros_io.imu_message(x_meas[QUATERNION], gyro, specific_force, t_ns, msgs[1]))
 
     def _advance(self, command: np.ndarray) -> None:
         """Apply ``command`` over [t_k, t_k+1); publish step k+1 or end the phase."""

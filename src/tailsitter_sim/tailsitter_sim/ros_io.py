@@ -23,8 +23,10 @@ import array
 import json
 import os
 import signal
+import struct
 import sys
 from collections.abc import Callable, Sequence
+from functools import lru_cache
 
 import numpy as np
 import rclpy
@@ -37,7 +39,7 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
+from std_msgs.msg import Float64MultiArray, Header, MultiArrayDimension, String
 
 from . import topics
 from .frames import INPUT_NAMES, STATE_NAMES
@@ -130,6 +132,62 @@ def x13_from_odometry(msg: Odometry) -> np.ndarray:
     p, q = msg.pose.pose.position, msg.pose.pose.orientation
     v, w = msg.twist.twist.linear, msg.twist.twist.angular
     return np.array([p.x, p.y, p.z, v.x, v.y, v.z, q.w, q.x, q.y, q.z, w.x, w.y, w.z])
+
+
+# Hot path: the nodes exchange Odometry as CDR bytes (raw subscriptions, ``publish(bytes)``).
+# rclpy's conversion of an Odometry costs about 45 us to serialize and 140 us to deserialize
+# (its two 36-double covariances become numpy arrays); these two functions do the same in a
+# few microseconds, bit for bit (tests/ros/test_ros_io.py checks them against rclpy).
+_STAMP = struct.Struct("<iI")
+_U32 = struct.Struct("<I")
+_POSE = struct.Struct("<7d")  # position x y z, orientation x y z w
+_TWIST = struct.Struct("<6d")  # linear x y z, angular x y z
+_TWIST_AT = 7 + 36  # doubles from position.x to twist.linear.x (pose covariance between)
+
+
+def _cdr_align(offset: int, size: int) -> int:
+    """Align ``offset`` (from the start of the buffer) in a CDR payload that starts at 4."""
+    return offset + (-(offset - 4)) % size
+
+
+def _odometry_doubles_at(cdr: bytes) -> int:
+    """Offset of pose.pose.position.x: after the stamp and the two frame-id strings."""
+    if cdr[:2] != b"\x00\x01":
+        raise ValueError("only little-endian CDR (encapsulation 0x0001) is supported")
+    offset = 12
+    for _ in range(2):  # header.frame_id, child_frame_id
+        offset = _cdr_align(offset, 4)
+        offset += 4 + _U32.unpack_from(cdr, offset)[0]
+    return _cdr_align(offset, 8)
+
+
+@lru_cache(maxsize=4)
+def _odometry_template(frame_id: str, child_frame_id: str) -> tuple[bytes, int]:
+    from rclpy.serialization import serialize_message
+    cdr = serialize_message(Odometry(child_frame_id=child_frame_id,
+                                     header=Header(frame_id=frame_id)))
+    return cdr, _odometry_doubles_at(cdr)
+
+
+def odometry_cdr(x13: np.ndarray, t_ns: int) -> bytes:
+    """:func:`odometry_from_x13` as serialized CDR bytes, ready for ``publish``."""
+    template, at = _odometry_template(topics.WORLD_FRAME, topics.BODY_FRAME)
+    x = x13.tolist() if isinstance(x13, np.ndarray) else [float(v) for v in x13]
+    cdr = bytearray(template)
+    _STAMP.pack_into(cdr, 4, *divmod(int(t_ns), NS_PER_S))
+    _POSE.pack_into(cdr, at, x[0], x[1], x[2], x[7], x[8], x[9], x[6])
+    _TWIST.pack_into(cdr, at + 8 * _TWIST_AT, x[3], x[4], x[5], x[10], x[11], x[12])
+    return bytes(cdr)
+
+
+def x13_from_odometry_cdr(cdr: bytes) -> tuple[int, np.ndarray]:
+    """(stamp ns, x13) of a serialized Odometry: :func:`x13_from_odometry` without rclpy."""
+    sec, nanosec = _STAMP.unpack_from(cdr, 4)
+    at = _odometry_doubles_at(cdr)
+    px, py, pz, qx, qy, qz, qw = _POSE.unpack_from(cdr, at)
+    vx, vy, vz, wx, wy, wz = _TWIST.unpack_from(cdr, at + 8 * _TWIST_AT)
+    return (sec * NS_PER_S + nanosec,
+            np.array([px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz]))
 
 
 def euler_message(euler: np.ndarray, t_ns: int, out: Vector3Stamped | None = None) -> Vector3Stamped:

@@ -85,8 +85,8 @@ class WnnIdNode(ros_io.GraphNode):
         self._sensitivity = self.publisher(topics.WNN_SENSITIVITY)
         self._error = self.publisher(topics.WNN_ERROR)
         self._msgs = (ros_io.multiarray(np.zeros((12, 4)), ros_io.SENSITIVITY_AXES),
-                      ros_io.Odometry(), ros_io.multiarray(np.zeros(12), ros_io.ERROR_AXES))
-        self.subscription(topics.STATE_MEASURED, self._on_state)
+                      ros_io.multiarray(np.zeros(12), ros_io.ERROR_AXES))  # refilled per step
+        self.subscription(topics.STATE_MEASURED, self._on_state, raw=True)
         self.subscription(topics.ACTUATORS, self._on_actuators)
         self._states: collections.deque = collections.deque()
         self._commands: dict[int, np.ndarray] = {}
@@ -103,8 +103,8 @@ class WnnIdNode(ros_io.GraphNode):
             self._commands.setdefault(stamp, command)
             self._drain()
 
-    def _on_state(self, msg) -> None:
-        self._states.append((ros_io.stamp_ns(msg.header.stamp), ros_io.x13_from_odometry(msg)))
+    def _on_state(self, cdr: bytes) -> None:
+        self._states.append(ros_io.x13_from_odometry_cdr(cdr))
         self._drain()
 
     def _drain(self) -> None:
@@ -124,11 +124,10 @@ class WnnIdNode(ros_io.GraphNode):
     def _answer(self, stamp: int, u_prev: np.ndarray, x13: np.ndarray) -> None:
         """Sensitivity first (the controller waits for it), then what observers read."""
         out = self.core.update(u_prev, state12_from_x13(x13))
-        sensitivity_msg, estimate_msg, error_msg = self._msgs
+        sensitivity_msg, error_msg = self._msgs
         self._sensitivity.publish(
             ros_io.multiarray(out.sensitivity, ros_io.SENSITIVITY_AXES, sensitivity_msg))
-        self._estimate.publish(
-            ros_io.odometry_from_x13(x13_from_state12(out.y_hat), stamp, estimate_msg))
+        self._estimate.publish(ros_io.odometry_cdr(x13_from_state12(out.y_hat), stamp))
         self._error.publish(ros_io.multiarray(out.error, ros_io.ERROR_AXES, error_msg))
         for kind in self.core.new_events():
             self.event(kind, stamp / ros_io.NS_PER_S)
