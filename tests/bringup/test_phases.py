@@ -57,7 +57,7 @@ def test_phase_succeeds_nominal(phase):
 MISSES = {
     "cruise": "rms_airspeed_error 0.90 m/s > 0.2 (x13 has no air data, the controller holds ground speed), "
               "rms_altitude_error 0.69 m > 0.5",
-    "landing": "horizontal_drift 1.42 m > 1 m: one gust excursion at 39 s in the tail-first descent",
+    "landing": "horizontal_drift 1.24 m > 1 m: one gust excursion at 39 s in the tail-first descent",
 }
 
 

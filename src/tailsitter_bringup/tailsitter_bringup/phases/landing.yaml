@@ -42,7 +42,7 @@ controller:
     outer:
       kp_pos: 2.0          # 1/s^2
       kd_pos: 2.5          # 1/s
-      max_tilt_rad: 0.3
+      max_tilt_rad: 0.4    # rad: leans into sustained side gusts
       heading_rad: 0.0
   channels:
     delta_a:               # u1: rotation about body x = about the vertical in hover (heading)
