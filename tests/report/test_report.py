@@ -10,11 +10,14 @@ import sys
 
 import numpy as np
 import pytest
+import yaml
 from bagfactory import EXPECTED_FIGURES, PNG_MAGIC, write_run
 
 from tailsitter_bringup.config import load_phase
 from tailsitter_bringup.metrics import PAPER_TABLE7, FlightRecord, compute_metrics, write_metrics
-from tailsitter_bringup.report import actuator_limits, main, make_report, rms_mismatches
+from tailsitter_bringup.report import (
+    ReportError, actuator_limits, load_run_config, main, make_report, rms_mismatches,
+)
 from tailsitter_sim.frames import x13_from_state12
 
 
@@ -100,12 +103,39 @@ def test_missing_run_folder_exits_2(tmp_path):
     assert str(tmp_path / "nope") in result.stderr
 
 
-def test_actuator_limits_are_the_vehicles_and_the_controllers():
-    cruise = actuator_limits(load_phase("cruise"))
+def _resolved(phase: str, tmp_path):
+    path = tmp_path / f"{phase}.yaml"
+    path.write_text(load_phase(phase).resolved_yaml())
+    return load_run_config(path)
+
+
+def test_actuator_limits_are_the_vehicles_and_the_controllers(tmp_path):
+    cruise = actuator_limits(_resolved("cruise", tmp_path))
     assert cruise["vehicle"]["delta_t"] == (0.0, 1.0)
     assert cruise["vehicle"]["delta_a"][0] == -cruise["vehicle"]["delta_a"][1] > -math.pi / 2
-    assert set(cruise["controller"]) == {"delta_a", "delta_e", "delta_t", "delta_r"}
-    assert "controller" not in actuator_limits(load_phase("identification"))
+    assert cruise["controller"] == {name: tuple(ch.limits) for name, ch in zip(
+        ("delta_a", "delta_e", "delta_t", "delta_r"), load_phase("cruise").controller.channels.ordered())}
+    assert "controller" not in actuator_limits(_resolved("identification", tmp_path))
+
+
+def test_resolved_config_is_read_only_where_the_report_needs_it(tmp_path):
+    """A recording stays readable when the schema changes elsewhere; the report's own keys
+    are still checked, naming the bad one."""
+    data = yaml.safe_load(load_phase("cruise").resolved_yaml())
+    data["controller"]["guidance"]["a_key_from_an_older_schema"] = 1.0
+    path = tmp_path / "config.yaml"
+    path.write_text(yaml.safe_dump(data))
+    config = load_run_config(path)
+    assert (config.phase, config.drive) == ("cruise", "wnn")
+    data["criteria"]["rms_roll_error"]["threshold"] = "low"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ReportError, match="criteria"):
+        load_run_config(path)
+    del data["identifiers"]
+    data["criteria"]["rms_roll_error"]["threshold"] = 0.1
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ReportError, match="missing key identifiers.drive"):
+        load_run_config(path)
 
 
 def test_events_are_listed_one_row_per_kind(synthetic_run):

@@ -23,9 +23,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import yaml
+from pydantic import ValidationError
 
 from tailsitter_bringup.bagread import NS_PER_S, BagError, RunData, answered_stamps, flight_record, read_run
-from tailsitter_bringup.config import PhaseConfig, PhaseConfigError, load_phase
+from tailsitter_bringup.config import CriteriaConfig
 from tailsitter_bringup.figures import UNITS, Figure, Limits, all_figures
 from tailsitter_bringup.metrics import PAPER_TABLE7, compute_metrics
 from tailsitter_sim import VehicleConfigError, load_vehicle
@@ -91,7 +93,56 @@ def load_recorded_metrics(run_dir: Path) -> dict | None:
     return data
 
 
-def actuator_limits(config: PhaseConfig) -> Limits:
+@dataclass(frozen=True)
+class RunConfig:
+    """What the report needs of a run's resolved configuration: the phase, its criteria, the
+    identifier that drove the controller (the one on ``wnn/estimate``), the vehicle and the
+    controller's actuator bounds per input (None without a controller)."""
+
+    phase: str
+    criteria: CriteriaConfig
+    drive: str
+    vehicle: str
+    controller_limits: dict[str, tuple[float, float]] | None
+
+
+def _key(data: dict, dotted: str, source: Path):
+    value = data
+    for part in dotted.split("."):
+        if not isinstance(value, dict) or part not in value:
+            raise ReportError(f"{source}: missing key {dotted}")
+        value = value[part]
+    return value
+
+
+def load_run_config(path: Path) -> RunConfig:
+    """Read only those keys of the resolved configuration (criteria validated with the phase
+    schema's CriteriaConfig), so that a recording stays readable when other sections of the
+    schema change after it was made. ReportError names a bad or missing key."""
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ReportError(f"{path}: cannot read the resolved configuration: {exc}") from None
+    if not isinstance(data, dict):
+        raise ReportError(f"{path}: the top level must be a mapping")
+    try:
+        criteria = CriteriaConfig.model_validate(_key(data, "criteria", path))
+    except ValidationError as exc:
+        raise ReportError(f"{path}: criteria: {exc}") from None
+    limits = None
+    if data.get("controller") is not None:
+        limits = {}
+        for name in INPUT_NAMES:
+            bounds = _key(data, f"controller.channels.{name}.limits", path)
+            if not (isinstance(bounds, list) and len(bounds) == 2):
+                raise ReportError(f"{path}: controller.channels.{name}.limits must be [lower, upper]")
+            limits[name] = (float(bounds[0]), float(bounds[1]))
+    return RunConfig(phase=str(_key(data, "phase", path)), criteria=criteria,
+                     drive=str(_key(data, "identifiers.drive", path)),
+                     vehicle=str(_key(data, "vehicle", path)), controller_limits=limits)
+
+
+def actuator_limits(config: RunConfig) -> Limits:
     """The vehicle's actuator bounds (surfaces +-max in rad, throttle 0..1) and, with a
     controller, its channel bounds; ReportError naming a vehicle that cannot be loaded."""
     try:
@@ -101,9 +152,8 @@ def actuator_limits(config: PhaseConfig) -> Limits:
     limits: Limits = {"vehicle": {
         "delta_a": (-act.delta_a_max, act.delta_a_max), "delta_e": (-act.delta_e_max, act.delta_e_max),
         "delta_t": (0.0, 1.0), "delta_r": (-act.delta_r_max, act.delta_r_max)}}
-    if config.controller is not None:
-        limits["controller"] = {name: tuple(ch.limits)
-                                for name, ch in zip(INPUT_NAMES, config.controller.channels.ordered())}
+    if config.controller_limits is not None:
+        limits["controller"] = config.controller_limits
     return limits
 
 
@@ -220,12 +270,9 @@ def make_report(run_dir: str | Path, out_dir: str | Path | None = None,
     run_dir = Path(run_dir)
     out = Path(out_dir) if out_dir is not None else run_dir / "report"
     run = read_run(run_dir, progress=progress)
-    try:
-        config = load_phase(resolved_config_path(run_dir))
-    except PhaseConfigError as exc:
-        raise ReportError(f"{run_dir}: resolved configuration: {exc}") from None
+    config = load_run_config(resolved_config_path(run_dir))
     recorded = load_recorded_metrics(run_dir)
-    rec = flight_record(run, identifier=config.identifiers.drive)
+    rec = flight_record(run, identifier=config.drive)
     lost = np.setdiff1d(run.state.t_ns[:-1], answered_stamps(run)) / NS_PER_S
     metrics = compute_metrics(rec, config.criteria, config.phase,
                               backend=(recorded or {}).get("backend", "unknown"),
