@@ -153,9 +153,11 @@ def full_graph(phase: str = "cruise", duration_s: float | None = None) -> tuple[
     return summary["steps"], summary["steps"] / summary["wall_time_s"]
 
 
-def realtime_state_period(duration_s: float = 10.0, phase: str = "cruise") -> dict[str, float]:
-    """Wall-clock period (ms) between ``state`` messages at a separate observer node during a
-    ``--realtime`` run: median, p99, max, and the late commands the sim counted."""
+def realtime_state_period(duration_s: float = 10.0, phase: str = "cruise",
+                          priority: int = 0) -> dict[str, float]:
+    """Wall-clock period (ms) between ``state`` messages during a ``--realtime`` run, at a
+    separate observer node (median, p99, max) and as the sim published them (``sim_*``),
+    and the late commands the sim counted. ``priority``: the sim's SCHED_FIFO priority."""
     import threading
     import time
 
@@ -184,7 +186,7 @@ def realtime_state_period(duration_s: float = 10.0, phase: str = "cruise") -> di
         with tempfile.TemporaryDirectory(prefix="tailsitter-rt-") as tmp:
             result = run_graph(cfg, out_dir=Path(tmp) / "run", seed=0, realtime=True,
                                domain_id=reservation.domain_id, progress_stream=None,
-                               handle_signals=False)
+                               handle_signals=False, realtime_priority=priority)
     finally:
         done.set()
         spinner.join()
@@ -195,9 +197,11 @@ def realtime_state_period(duration_s: float = 10.0, phase: str = "cruise") -> di
     if result.metrics is None:
         raise RuntimeError(f"real-time run failed: {result.error}")
     periods = np.diff(arrivals) * 1e3
+    sim = result.sim_summary
     return {"samples": len(periods), "median_ms": float(np.median(periods)),
             "p99_ms": float(np.percentile(periods, 99)), "max_ms": float(periods.max()),
-            "late_commands": result.sim_summary.get("late_commands", 0)}
+            "sim_median_ms": sim["state_period_median_ms"], "sim_p99_ms": sim["state_period_p99_ms"],
+            "sim_max_ms": sim["state_period_max_ms"], "late_commands": sim["late_commands"]}
 
 
 def print_comparison(phase: str = "cruise") -> None:
@@ -217,6 +221,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--executor", choices=("events", "single"), default="events")
     parser.add_argument("--realtime", action="store_true",
                         help="also the state period of a 10 s --realtime cruise")
+    parser.add_argument("--priority", type=int, default=0,
+                        help="with --realtime: the sim's SCHED_FIFO priority (0: normal)")
     args, ros_args = parser.parse_known_args(argv)
     if args.role:
         from tailsitter_sim.ros_io import run
@@ -224,10 +230,13 @@ def main(argv: list[str] | None = None) -> int:
     print(f"bare ring ({args.executor} executor): "
           f"{bare_ring(args.steps, executor=args.executor):.0f} steps/s")
     if args.realtime:
-        p = realtime_state_period()
-        print(f"realtime state period: median {p['median_ms']:.2f} ms, p99 {p['p99_ms']:.2f} ms, "
-              f"max {p['max_ms']:.2f} ms over {p['samples']} periods; "
-              f"late commands {p['late_commands']}")
+        p = realtime_state_period(priority=args.priority)
+        print(f"realtime state period (SCHED_FIFO priority {args.priority or 'off'}):\n"
+              f"  at an observer node: median {p['median_ms']:.2f} ms, p99 {p['p99_ms']:.2f} ms, "
+              f"max {p['max_ms']:.2f} ms over {p['samples']} periods\n"
+              f"  as the sim published: median {p['sim_median_ms']:.2f} ms, "
+              f"p99 {p['sim_p99_ms']:.2f} ms, max {p['sim_max_ms']:.2f} ms\n"
+              f"  late commands: {p['late_commands']}")
     return 0
 
 

@@ -74,7 +74,8 @@ class GraphResult:
 
 
 def node_parameters(cfg: PhaseConfig, *, seed: int, realtime: bool, out_dir: Path,
-                    u0: np.ndarray, lockstep_timeout_s: float) -> dict[str, dict]:
+                    u0: np.ndarray, lockstep_timeout_s: float,
+                    realtime_priority: int = 0) -> dict[str, dict]:
     """``{node: {dotted parameter: value}}`` of every node for this phase."""
     vehicle = cfg.vehicle
     if Path(vehicle).exists():
@@ -84,7 +85,7 @@ def node_parameters(cfg: PhaseConfig, *, seed: int, realtime: bool, out_dir: Pat
     sim = {**common, "vehicle": vehicle, **flatten(cfg.sim, "sim"),
            "initial_x13": [float(v) for v in cfg.initial_state.x13()],
            "steps": int(round(cfg.duration_s * cfg.sim.rate_hz)),
-           "lockstep_timeout_s": lockstep_timeout_s}
+           "lockstep_timeout_s": lockstep_timeout_s, "realtime_priority": realtime_priority}
     wnn = {**common, **flatten(cfg.identifiers, "identifiers")}
     command_section = (flatten(cfg.controller, "controller") if cfg.controller is not None
                        else flatten(cfg.excitation, "excitation"))
@@ -123,13 +124,14 @@ class _Progress:
 def run_graph(cfg: PhaseConfig, *, out_dir: str | Path, seed: int = 0, realtime: bool = False,
               domain_id: int | None = None, lockstep_timeout_s: float = 10.0,
               progress_stream=sys.stderr, handle_signals: bool = True,
-              stop: threading.Event | None = None) -> GraphResult:
+              stop: threading.Event | None = None, realtime_priority: int = 0) -> GraphResult:
     """Fly ``cfg`` through the ROS graph; write the bag, ``metrics.json`` and the config.
 
     ``out_dir`` becomes the rosbag2 bag folder (it must not hold a recording yet); the node
     logs and ``logs/pids.json`` (node -> PID, domain) go to ``out_dir/logs``.
     ``handle_signals``: install SIGINT/SIGTERM handlers for a clean stop (main thread only).
     ``stop``: setting this event stops the run like Ctrl-C (for callers in another thread).
+    ``realtime_priority``: with ``realtime``, the sim's SCHED_FIFO priority (0: normal).
     """
     out_dir = Path(out_dir)
     if (out_dir / METADATA_FILE).exists() or any(out_dir.glob("*.mcap")):
@@ -141,7 +143,8 @@ def run_graph(cfg: PhaseConfig, *, out_dir: str | Path, seed: int = 0, realtime:
     params_dir = out_dir / "params"
     params_dir.mkdir(exist_ok=True)
     parameters = node_parameters(cfg, seed=seed, realtime=realtime, out_dir=out_dir, u0=u0,
-                                 lockstep_timeout_s=lockstep_timeout_s)
+                                 lockstep_timeout_s=lockstep_timeout_s,
+                                 realtime_priority=realtime_priority)
     for name, flat in parameters.items():
         (params_dir / f"{name}.yaml").write_text(params_file_text({name: flat}))
 
@@ -192,6 +195,9 @@ def run_graph(cfg: PhaseConfig, *, out_dir: str | Path, seed: int = 0, realtime:
         metrics.update(realtime=realtime, domain_id=reservation.domain_id,
                        late_commands=progress.summary.get("late_commands", 0),
                        rejected_inputs=progress.summary.get("rejected_inputs", 0))
+        if realtime:  # wall-clock pacing of the states as the sim published them
+            metrics.update({k: v for k, v in progress.summary.items()
+                            if k.startswith("state_period_")})
         write_metrics(metrics, out_dir)
         result.metrics, result.record = metrics, record
         if code == EXIT_OK and metrics["verdict"] != "success":

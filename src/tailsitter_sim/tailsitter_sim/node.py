@@ -10,7 +10,10 @@ Per step k (stamp t_k = k * dt, integer ns): ``/clock``, ``state`` (true x13),
   time -> a ``lockstep_timeout`` event, a message naming the stamp, exit 1 (never a hang).
 - Real time (``realtime: true``): steps on a wall-clock timer every dt, holding the latest
   valid command (zero-order hold); a step whose command for the previous stamp has not
-  arrived by its tick counts as late.
+  arrived by its tick counts as late. ``realtime_priority`` > 0 runs the sim process under
+  SCHED_FIFO at that priority (1..99; needs the permission to) so that its ticks do not wait
+  for other processes' time slices; 0 (default) keeps normal scheduling. The result line
+  has the wall-clock period between published states (median, p99, max in ms).
 
 Non-finite commands are rejected (counted, a ``rejected_input`` event) and the flight goes on
 with the valid answer or the held command. The clock starts only when every endpoint of
@@ -20,6 +23,7 @@ every node in ``graph_nodes`` has matched (each node's ``ready`` event). Progres
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -99,6 +103,9 @@ class SimNode(ros_io.GraphNode):
         super().__init__(topics.SIM)
         self.core = make_core(self)
         self.realtime = bool(self.param("realtime", False))
+        priority = int(self.param("realtime_priority", 0))
+        if self.realtime and priority > 0:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
         self.lockstep_timeout_s = float(self.param("lockstep_timeout_s", 10.0))
         self._pub = {name: self.publisher(name) for name in
                      (topics.CLOCK, topics.STATE, topics.STATE_MEASURED, topics.EULER, topics.IMU)}
@@ -114,6 +121,7 @@ class SimNode(ros_io.GraphNode):
         self.answered_stamp: int | None = None  # stamp of the latest valid command
         self.late_commands = 0
         self.events_seen: list[str] = []
+        self._published_at: list[float] = []  # wall time of each state, s
         self.wall_start = 0.0
         self._last_progress = 0.0
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -146,6 +154,7 @@ class SimNode(ros_io.GraphNode):
         """Publish step k: the measured state first (it starts the identifier and the
         controller), then what only observers (recorder, ros2 CLI) read."""
         t_ns = self.t_ns = self.core.stamp_ns(self.k)
+        self._published_at.append(time.monotonic())
         x_meas = self.core.measured_x13()
         msgs = self._msgs
         pub = self._pub
@@ -216,11 +225,20 @@ class SimNode(ros_io.GraphNode):
                 "real_time_factor": sim_time / wall, "late_commands": self.late_commands,
                 "rejected_inputs": self.rejected_inputs}
 
+    def _state_period_ms(self) -> dict:
+        periods = np.diff(self._published_at) * 1e3
+        if len(periods) == 0:
+            return {}
+        return {"state_period_median_ms": float(np.median(periods)),
+                "state_period_p99_ms": float(np.percentile(periods, 99)),
+                "state_period_max_ms": float(periods.max())}
+
     def _end_phase(self, reason: str) -> None:
         self._finish_run(0, reason)
 
     def _finish_run(self, code: int, reason: str) -> None:
-        summary = {**self._summary(), "reason": reason, "events": self.events_seen}
+        summary = {**self._summary(), **self._state_period_ms(), "reason": reason,
+                   "events": self.events_seen}
         self.event("phase_end", self._t_s(), **summary)
         for pub in [*self._pub.values(), self._events]:  # reliable: let every reader have it
             pub.wait_for_all_acked(ros_io.duration(ACK_TIMEOUT_S))
