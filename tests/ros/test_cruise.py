@@ -56,3 +56,17 @@ def test_cruise_graph_equals_inprocess(tmp_path, bringup):
         graph_metrics.pop(key, None)
         inprocess_metrics.pop(key, None)
     assert graph_metrics == inprocess_metrics
+
+
+def test_identification_graph_equals_inprocess(tmp_path, bringup):
+    """Open loop: awpid sends the seeded excitation instead of the controller's command."""
+    run = bringup(tmp_path / "run", "--phase", "identification", "--duration", "3")
+    assert run.communicate(timeout_s=180) == 0, run.stderr[-3000:]
+    reference = run_inprocess(load_phase("identification", overrides={"duration_s": 3.0}), seed=0)
+    recorded = read_run(run.out_dir, progress=False)
+    assert np.array_equal(recorded.state.values, reference.record.x_true)
+    assert np.array_equal(recorded.actuators.values, reference.record.commands)
+    assert recorded.reference is None and recorded.gains is None  # no controller, no reference
+    graph_metrics = json.loads((run.out_dir / "metrics.json").read_text())
+    assert graph_metrics["identification_rms"] == json.loads(
+        write_metrics(reference.metrics, tmp_path).read_text())["identification_rms"]

@@ -264,7 +264,7 @@ def flight_record_from_bag(run_dir: Path, cfg: PhaseConfig, seed: int) -> Flight
     u_prev = initial_command(cfg, sim)
     sim.reset(cfg.initial_state.x13(), u_prev)
     identifiers = {n: make_identifier(n, c, seed) for n, c in cfg.identifiers.run.items()}
-    trips = {n: 0 for n in identifiers}
+    diverged: set[str] = set()  # identifiers whose guard has tripped (runner.fly's events)
     n = 0
     t, Va, events = [], [], []
     estimates = {name: [] for name in identifiers}
@@ -279,9 +279,9 @@ def flight_record_from_bag(run_dir: Path, cfg: PhaseConfig, seed: int) -> Flight
         for name, identifier in identifiers.items():
             est = identifier.update(u_prev, y)
             estimates[name].append(est.y_hat)
-            if identifier.guard_trips > trips[name]:
-                trips[name] = identifier.guard_trips
-                events.append((sim.t, f"identifier_guard:{name}"))
+            if identifier.guard_trips and name not in diverged:
+                diverged.add(name)
+                events.append((sim.t, f"divergence:{name}"))
             if name == cfg.identifiers.drive and error_rows is not None:
                 _check(k, "wnn/error", est.error, error_rows[k])
         events.extend((sim.t, kind) for kind in controller_events.get(k, []))

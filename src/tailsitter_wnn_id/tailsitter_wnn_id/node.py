@@ -34,7 +34,7 @@ class IdentifierCore(Protocol):
         """-> object with ``y_hat`` (12,), ``error`` (12,), ``sensitivity`` (12, 4)."""
 
     def new_events(self) -> list[str]:
-        """Events since the last call (e.g. ``identifier_guard:wnn``)."""
+        """Events since the last call (e.g. ``divergence:wnn``)."""
 
 
 class IdentifiersCore:
@@ -60,7 +60,7 @@ class IdentifiersCore:
                                                         CONFIG_MODELS[name]), seed)
             for name in names}
         self.initial_command = np.array(node.required_param("initial_command"), dtype=np.float64)
-        self._trips = {name: 0 for name in names}
+        self._diverged: set[str] = set()
 
     def update(self, u_prev: np.ndarray, y12: np.ndarray):
         outputs = {name: identifier.update(u_prev, y12)
@@ -68,11 +68,12 @@ class IdentifiersCore:
         return outputs[self.drive]
 
     def new_events(self) -> list[str]:
+        """``divergence:<name>`` at an identifier's first guard trip (as the runner records)."""
         events = []
         for name, identifier in self.identifiers.items():
-            if identifier.guard_trips > self._trips[name]:
-                self._trips[name] = identifier.guard_trips
-                events.append(f"identifier_guard:{name}")
+            if identifier.guard_trips and name not in self._diverged:
+                self._diverged.add(name)
+                events.append(f"divergence:{name}")
         return events
 
 
