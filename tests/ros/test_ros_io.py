@@ -112,3 +112,13 @@ def test_odometry_cdr_fast_path_equals_rclpy(seed):
     other.header.frame_id, other.child_frame_id = "odom", "a_much_longer_child_frame"
     stamp, decoded = ros_io.x13_from_odometry_cdr(serialize_message(other))
     assert stamp == t_ns and np.array_equal(decoded, x13)
+
+
+def test_cdr_stamp_of_every_stamped_type():
+    t_ns = 123_456_789_012
+    for msg in (ros_io.clock_message(t_ns), ros_io.odometry_from_x13(np.zeros(13), t_ns),
+                ros_io.euler_message(np.zeros(3), t_ns), ros_io.actuators_message(np.zeros(4), t_ns),
+                ros_io.imu_message(np.ones(4), np.zeros(3), np.zeros(3), t_ns)):
+        assert ros_io.cdr_stamp_ns(serialize_message(msg)) == t_ns, type(msg).__name__
+    with pytest.raises(ValueError, match="little-endian"):
+        ros_io.cdr_stamp_ns(b"\x00\x00" + bytes(10))

@@ -11,30 +11,18 @@ which bounds what a SIGKILL loses; SIGINT/SIGTERM drain the queues and close the
 """
 from __future__ import annotations
 
-import struct
 import sys
 import time
 
-from rclpy.clock import Clock, ClockType
-
 from tailsitter_sim import topics
-from tailsitter_sim.ros_io import NS_PER_S, GraphNode, run
+from tailsitter_sim.ros_io import GraphNode, cdr_stamp_ns, run, steady_clock
 
 from .bag import DEFAULT_CHUNK_SIZE, BagWriter
 
 # Types whose CDR payload starts with a builtin_interfaces/Time (a Header, or Clock itself).
 STAMPED_TYPES = {"rosgraph_msgs/msg/Clock", "nav_msgs/msg/Odometry", "sensor_msgs/msg/Imu",
                  "sensor_msgs/msg/JointState", "geometry_msgs/msg/Vector3Stamped"}
-_TIME = struct.Struct("<iI")  # after the 4-byte CDR encapsulation header (little endian)
 DRAIN_IDLE_S = 0.3
-
-
-def cdr_stamp_ns(cdr: bytes) -> int:
-    """Header stamp (or Clock value) of a little-endian CDR message, in ns."""
-    if cdr[1] != 1:
-        raise ValueError("only little-endian CDR (encapsulation 0x0001) is supported")
-    sec, nanosec = _TIME.unpack_from(cdr, 4)
-    return sec * NS_PER_S + nanosec
 
 
 class Recorder(GraphNode):
@@ -54,8 +42,7 @@ class Recorder(GraphNode):
         self.received = 0
         for row in rows:
             self.subscription(row.name, self._callback(row), raw=True)
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(flush_period_s, self.writer.flush, clock=steady)
+        self.create_timer(flush_period_s, self.writer.flush, clock=steady_clock())
         self.start_ready_check()
 
     def _callback(self, row: topics.Topic):

@@ -30,7 +30,6 @@ from collections.abc import Callable
 from typing import Protocol
 
 import numpy as np
-from rclpy.clock import Clock, ClockType
 
 from . import ros_io, topics
 from .frames import QUATERNION, euler_from_quaternion
@@ -124,7 +123,7 @@ class SimNode(ros_io.GraphNode):
         self._published_at: list[float] = []  # wall time of each state, s
         self.wall_start = 0.0
         self._last_progress = 0.0
-        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._steady = ros_io.steady_clock()
         self.create_timer(0.05, self._watch, clock=self._steady)
         self.start_ready_check()
 

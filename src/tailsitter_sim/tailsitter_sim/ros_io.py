@@ -33,8 +33,12 @@ import rclpy
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
+from rclpy.clock import Clock as RosClock
+from rclpy.clock import ClockType
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
@@ -96,9 +100,13 @@ def step_time(stamp_ns: int, rate_hz: float) -> float:
     return round(stamp_ns * rate_hz / NS_PER_S) / rate_hz
 
 
-def duration(seconds: float):
-    from rclpy.duration import Duration
+def duration(seconds: float) -> Duration:
     return Duration(nanoseconds=int(seconds * NS_PER_S))
+
+
+def steady_clock() -> RosClock:
+    """The wall clock for timers that must run whatever the sim time does (use_sim_time)."""
+    return RosClock(clock_type=ClockType.STEADY_TIME)
 
 
 def clock_message(t_ns: int) -> Clock:
@@ -107,14 +115,13 @@ def clock_message(t_ns: int) -> Clock:
 
 # --- state ------------------------------------------------------------------------------------
 
-def odometry_from_x13(x13: np.ndarray, t_ns: int, out: Odometry | None = None) -> Odometry:
+def odometry_from_x13(x13: np.ndarray, t_ns: int) -> Odometry:
     """x13 = [pn pe pd u v w e0 e1 e2 e3 p q r] -> Odometry stamped ``t_ns`` (exact).
 
-    ``out``: a message to fill instead of a new one (publishers serialize on publish, so a
-    node may reuse one message per topic; building an Odometry costs about 0.1 ms).
+    For nodes of your own; the project's nodes publish :func:`odometry_cdr` (same bytes).
     """
     x = x13.tolist() if isinstance(x13, np.ndarray) else [float(v) for v in x13]
-    msg = Odometry() if out is None else out
+    msg = Odometry()
     msg.header.stamp = to_stamp(t_ns)
     msg.header.frame_id = topics.WORLD_FRAME
     msg.child_frame_id = topics.BODY_FRAME
@@ -128,7 +135,7 @@ def odometry_from_x13(x13: np.ndarray, t_ns: int, out: Odometry | None = None) -
 
 
 def x13_from_odometry(msg: Odometry) -> np.ndarray:
-    """Inverse of :func:`odometry_from_x13` (exact)."""
+    """Inverse of :func:`odometry_from_x13` (exact); the nodes use :func:`x13_from_odometry_cdr`."""
     p, q = msg.pose.pose.position, msg.pose.pose.orientation
     v, w = msg.twist.twist.linear, msg.twist.twist.angular
     return np.array([p.x, p.y, p.z, v.x, v.y, v.z, q.w, q.x, q.y, q.z, w.x, w.y, w.z])
@@ -145,6 +152,15 @@ _TWIST = struct.Struct("<6d")  # linear x y z, angular x y z
 _TWIST_AT = 7 + 36  # doubles from position.x to twist.linear.x (pose covariance between)
 
 
+def cdr_stamp_ns(cdr: bytes) -> int:
+    """The first field of a serialized message, a builtin_interfaces/Time, in ns: the header
+    stamp of every stamped type, the value of a Clock (little-endian CDR only)."""
+    if cdr[:2] != b"\x00\x01":
+        raise ValueError("only little-endian CDR (encapsulation 0x0001) is supported")
+    sec, nanosec = _STAMP.unpack_from(cdr, 4)
+    return sec * NS_PER_S + nanosec
+
+
 def _cdr_align(offset: int, size: int) -> int:
     """Align ``offset`` (from the start of the buffer) in a CDR payload that starts at 4."""
     return offset + (-(offset - 4)) % size
@@ -152,8 +168,6 @@ def _cdr_align(offset: int, size: int) -> int:
 
 def _odometry_doubles_at(cdr: bytes) -> int:
     """Offset of pose.pose.position.x: after the stamp and the two frame-id strings."""
-    if cdr[:2] != b"\x00\x01":
-        raise ValueError("only little-endian CDR (encapsulation 0x0001) is supported")
     offset = 12
     for _ in range(2):  # header.frame_id, child_frame_id
         offset = _cdr_align(offset, 4)
@@ -163,7 +177,6 @@ def _odometry_doubles_at(cdr: bytes) -> int:
 
 @lru_cache(maxsize=4)
 def _odometry_template(frame_id: str, child_frame_id: str) -> tuple[bytes, int]:
-    from rclpy.serialization import serialize_message
     cdr = serialize_message(Odometry(child_frame_id=child_frame_id,
                                      header=Header(frame_id=frame_id)))
     return cdr, _odometry_doubles_at(cdr)
@@ -182,12 +195,11 @@ def odometry_cdr(x13: np.ndarray, t_ns: int) -> bytes:
 
 def x13_from_odometry_cdr(cdr: bytes) -> tuple[int, np.ndarray]:
     """(stamp ns, x13) of a serialized Odometry: :func:`x13_from_odometry` without rclpy."""
-    sec, nanosec = _STAMP.unpack_from(cdr, 4)
+    stamp = cdr_stamp_ns(cdr)
     at = _odometry_doubles_at(cdr)
     px, py, pz, qx, qy, qz, qw = _POSE.unpack_from(cdr, at)
     vx, vy, vz, wx, wy, wz = _TWIST.unpack_from(cdr, at + 8 * _TWIST_AT)
-    return (sec * NS_PER_S + nanosec,
-            np.array([px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz]))
+    return stamp, np.array([px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz])
 
 
 def euler_message(euler: np.ndarray, t_ns: int, out: Vector3Stamped | None = None) -> Vector3Stamped:
@@ -355,9 +367,7 @@ class GraphNode(Node):
     def start_ready_check(self, period_s: float = 0.02) -> None:
         """Poll matching on a wall-clock timer until :meth:`unmatched` is empty, then
         publish a ``ready`` event and call :meth:`on_ready`."""
-        from rclpy.clock import Clock as RclClock, ClockType
-        self._ready_timer = self.create_timer(period_s, self._poll_ready,
-                                              clock=RclClock(clock_type=ClockType.STEADY_TIME))
+        self._ready_timer = self.create_timer(period_s, self._poll_ready, clock=steady_clock())
 
     def unmatched(self) -> list[str]:
         """Endpoints that have matched fewer peers than the topic table expects."""
