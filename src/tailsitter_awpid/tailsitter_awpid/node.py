@@ -14,6 +14,7 @@ would shift the pairing, which the reliable QoS of the table prevents.
 from __future__ import annotations
 
 import collections
+import copy
 import sys
 from dataclasses import dataclass
 from collections.abc import Callable
@@ -34,6 +35,9 @@ class ControllerCore(Protocol):
     def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray):
         """-> object with ``command`` (4,), ``reference`` (13,) and ``gains`` (4, 3) (both
         None in open loop), ``events`` (names)."""
+
+    def warm_up(self) -> None:
+        """Run once on a copy (first-call compilation), leaving the core untouched."""
 
 
 @dataclass(frozen=True)
@@ -74,6 +78,11 @@ class PhaseCommandCore:
     def time_of(self, stamp_ns: int) -> float:
         return ros_io.step_time(stamp_ns, self.rate_hz)
 
+    def warm_up(self) -> None:
+        if self.controller is not None:
+            level = np.array([0.0] * 6 + [1.0, 0.0, 0.0, 0.0] + [0.0] * 3)  # at rest, level
+            copy.deepcopy(self.controller).step(0.0, level, np.zeros((12, 4)))
+
     def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray):
         if self.controller is not None:
             return self.controller.step(t, x13, sensitivity)
@@ -85,6 +94,7 @@ class AwpidNode(ros_io.GraphNode):
     def __init__(self, make_core: Callable[[ros_io.GraphNode], ControllerCore]) -> None:
         super().__init__(topics.AWPID)
         self.core = make_core(self)
+        self.core.warm_up()  # before "ready": no first-step compile delay in real time
         self._actuators = self.publisher(topics.ACTUATORS)
         self._reference = self.publisher(topics.REFERENCE)
         self._gains = self.publisher(topics.AWPID_GAINS)

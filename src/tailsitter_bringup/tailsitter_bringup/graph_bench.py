@@ -78,6 +78,9 @@ class NullCore:
     def stop_reason(self):
         return None
 
+    def warm_up(self):
+        pass
+
     def update(self, u_prev, y12):
         return _CONSTANT
 

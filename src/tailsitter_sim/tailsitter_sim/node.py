@@ -22,6 +22,7 @@ every node in ``graph_nodes`` has matched (each node's ``ready`` event). Progres
 """
 from __future__ import annotations
 
+import copy
 import json
 import os
 import sys
@@ -54,6 +55,8 @@ class SimCore(Protocol):
         """Advance one period holding ``command``; events as (t s, kind, detail)."""
     def stop_reason(self) -> str | None:
         """Why the phase must end now (e.g. "crash"), or None to go on."""
+    def warm_up(self) -> None:
+        """Run once on a copy (first-call compilation), leaving the core untouched."""
 
 
 class SimulatorCore:
@@ -96,11 +99,15 @@ class SimulatorCore:
     def stop_reason(self) -> str | None:
         return "crash" if self.sim.crashed else None
 
+    def warm_up(self) -> None:
+        copy.deepcopy(self.sim).step(self.initial_command)
+
 
 class SimNode(ros_io.GraphNode):
     def __init__(self, make_core: Callable[[ros_io.GraphNode], SimCore]) -> None:
         super().__init__(topics.SIM)
         self.core = make_core(self)
+        self.core.warm_up()  # before "ready": no first-step compile delay in real time
         self.realtime = bool(self.param("realtime", False))
         priority = int(self.param("realtime_priority", 0))
         if self.realtime and priority > 0:

@@ -17,6 +17,7 @@ Non-finite commands are rejected (a ``rejected_input`` event), never fed to the 
 from __future__ import annotations
 
 import collections
+import copy
 import sys
 from collections.abc import Callable
 from typing import Protocol
@@ -35,6 +36,9 @@ class IdentifierCore(Protocol):
 
     def new_events(self) -> list[str]:
         """Events since the last call (e.g. ``divergence:wnn``)."""
+
+    def warm_up(self) -> None:
+        """Run once on a copy (first-call compilation), leaving the core untouched."""
 
 
 class IdentifiersCore:
@@ -67,6 +71,10 @@ class IdentifiersCore:
                    for name, identifier in self.identifiers.items()}
         return outputs[self.drive]
 
+    def warm_up(self) -> None:
+        for identifier in self.identifiers.values():
+            copy.deepcopy(identifier).update(self.initial_command, np.zeros(12))
+
     def new_events(self) -> list[str]:
         """``divergence:<name>`` at an identifier's first guard trip (as the runner records)."""
         events = []
@@ -81,6 +89,7 @@ class WnnIdNode(ros_io.GraphNode):
     def __init__(self, make_core: Callable[[ros_io.GraphNode], IdentifierCore]) -> None:
         super().__init__(topics.WNN_ID)
         self.core = make_core(self)
+        self.core.warm_up()  # before "ready": no first-step compile delay in real time
         self.realtime = bool(self.param("realtime", False))
         self._estimate = self.publisher(topics.WNN_ESTIMATE)
         self._sensitivity = self.publisher(topics.WNN_SENSITIVITY)
