@@ -214,15 +214,13 @@ def _watch(processes: dict[str, NodeProcess], progress: _Progress,
         if interrupted.is_set():
             return EXIT_INTERRUPTED, "interrupted: the graph was stopped on request"
         for name, process in processes.items():
-            if name != topics.SIM and not process.alive():
-                return EXIT_FAILED, (f"node {name} exited with code {process.returncode} "
-                                     f"during the run; its last output:\n{process.output_tail()}")
-        if not sim.alive():
-            if sim.returncode == 0:
-                return EXIT_OK, None
-            code = EXIT_CONFIG if sim.returncode == EXIT_CONFIG else EXIT_FAILED
-            return code, (f"node sim exited with code {sim.returncode}; its last output:\n"
-                          f"{sim.output_tail()}")
+            if process.alive() or (name == topics.SIM and process.returncode == 0):
+                continue
+            code = EXIT_CONFIG if process.returncode == EXIT_CONFIG else EXIT_FAILED
+            return code, (f"node {name} exited with code {process.returncode} during the run; "
+                          f"its last output:\n{process.output_tail()}")
+        if not sim.alive():  # the sim ended the phase
+            return EXIT_OK, None
         if not progress.summary and time.monotonic() - start > STARTUP_TIMEOUT_S:
             waiting = [n for n, p in processes.items()
                        if not any(line.endswith(": ready") for line in p.last_lines)]
