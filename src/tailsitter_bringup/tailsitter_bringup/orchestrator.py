@@ -185,7 +185,7 @@ def run_graph(cfg: PhaseConfig, *, out_dir: str | Path, seed: int = 0, realtime:
     result = GraphResult(code, out_dir, error=error, sim_summary=progress.summary)
     if code == EXIT_OK or (code == EXIT_INTERRUPTED and (out_dir / METADATA_FILE).exists()):
         try:
-            record = (realtime_flight_record(out_dir) if realtime
+            record = (realtime_flight_record(out_dir, cfg.identifiers.drive) if realtime
                       else flight_record_from_bag(out_dir, cfg, seed))
         except GraphError as exc:
             result.exit_code, result.error = EXIT_FAILED, str(exc)
@@ -307,7 +307,7 @@ def flight_record_from_bag(run_dir: Path, cfg: PhaseConfig, seed: int) -> Flight
         identifier_counters={name: dict(i.counters) for name, i in identifiers.items()})
 
 
-def realtime_flight_record(run_dir: Path) -> FlightRecord:
+def realtime_flight_record(run_dir: Path, drive: str) -> FlightRecord:
     """The ``FlightRecord`` of a ``--realtime`` run, from the bag alone (``bagread``).
 
     No replay: in real time the sim applies whichever command it holds at its tick, so the
@@ -316,7 +316,7 @@ def realtime_flight_record(run_dir: Path) -> FlightRecord:
     to, not bit-equal with, a lockstep or in-process run.
     """
     try:
-        return flight_record(read_run(run_dir, progress=False))
+        return flight_record(read_run(run_dir, progress=False), identifier=drive)
     except Exception as exc:  # noqa: BLE001
         raise GraphError(f"{run_dir}: the recording cannot be read: {exc}") from None
 
