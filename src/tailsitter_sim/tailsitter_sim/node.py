@@ -181,7 +181,7 @@ class SimNode(ros_io.GraphNode):
         self.k += 1
         reason = "duration" if self.k >= self.core.steps else self.core.stop_reason()
         if reason is not None:
-            self._end_phase(reason)
+            self._finish_run(0, reason)
         else:
             self._publish_step()
 
@@ -226,7 +226,7 @@ class SimNode(ros_io.GraphNode):
 
     def _summary(self) -> dict:
         wall = max(time.monotonic() - self.wall_start, 1e-9)
-        sim_time = self.k * self.core.period_s
+        sim_time = self._t_s()
         return {"steps": self.k, "sim_time_s": sim_time, "wall_time_s": wall,
                 "real_time_factor": sim_time / wall, "late_commands": self.late_commands,
                 "rejected_inputs": self.rejected_inputs}
@@ -238,9 +238,6 @@ class SimNode(ros_io.GraphNode):
         return {"state_period_median_ms": float(np.median(periods)),
                 "state_period_p99_ms": float(np.percentile(periods, 99)),
                 "state_period_max_ms": float(periods.max())}
-
-    def _end_phase(self, reason: str) -> None:
-        self._finish_run(0, reason)
 
     def _finish_run(self, code: int, reason: str) -> None:
         summary = {**self._summary(), **self._state_period_ms(), "reason": reason,
