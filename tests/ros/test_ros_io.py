@@ -122,3 +122,14 @@ def test_cdr_stamp_of_every_stamped_type():
         assert ros_io.cdr_stamp_ns(serialize_message(msg)) == t_ns, type(msg).__name__
     with pytest.raises(ValueError, match="little-endian"):
         ros_io.cdr_stamp_ns(b"\x00\x00" + bytes(10))
+
+
+@pytest.mark.parametrize("phase", ["identification", "takeoff", "cruise", "landing"])
+def test_every_shipped_phase_section_survives_the_parameter_mapping(phase):
+    """What a node rebuilds from its ROS parameters is the section the runner uses."""
+    from tailsitter_bringup.config import load_phase
+    cfg = load_phase(phase)
+    sections = [cfg.sim, cfg.controller, cfg.excitation, *cfg.identifiers.run.values()]
+    for section in (s for s in sections if s is not None):
+        rebuilt = type(section).model_validate(unflatten(flatten(section, "x"), "x"))
+        assert rebuilt == section, type(section).__name__
