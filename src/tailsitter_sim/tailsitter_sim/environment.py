@@ -1,4 +1,9 @@
-"""Atmospheric disturbances: Dryden turbulence (MIL-F-8785C) in body axes, seeded.
+"""Atmospheric disturbances: Dryden turbulence (MIL-F-8785C) in the turbulence frame, seeded.
+
+MIL-F-8785C's low-altitude model defines the gust components in a turbulence frame: u_g
+horizontal along the mean wind, v_g horizontal across it (to the right), w_g vertical (down).
+``turbulence_to_ned`` is that frame's rotation into NED; the simulator adds the gust in NED,
+so it enters the body axes through the attitude of every RK4 stage.
 
 The Dryden shaping filters (MIL-F-8785C; B&M eq 4.15-4.16) with unit-intensity white noise
 of one-sided PSD pi, so that each gust component has the standard deviation of the spec:
@@ -35,6 +40,24 @@ def low_altitude_dryden(level: str, altitude: float) -> tuple[np.ndarray, np.nda
     return np.array([sigma_uv, sigma_uv, sigma_w]), np.array([L_uv, L_uv, L_w])
 
 
+def turbulence_heading(wind_ned, default_heading: float) -> float:
+    """Heading (rad from north, clockwise) of the turbulence frame's x axis (u_g).
+
+    The direction the horizontal steady wind blows towards; ``default_heading`` when the
+    steady wind has no horizontal part (calm air, or a purely vertical wind).
+    """
+    wn, we = float(wind_ned[0]), float(wind_ned[1])
+    if wn == 0.0 and we == 0.0:
+        return float(default_heading)
+    return math.atan2(we, wn)
+
+
+def turbulence_to_ned(heading: float) -> np.ndarray:
+    """Rotation of the turbulence frame [u_g v_g w_g] (x at ``heading`` rad, z down) into NED."""
+    c, s = math.cos(heading), math.sin(heading)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
 def _cascade_covariance(a: float, dt: float) -> np.ndarray:
     """Covariance after dt of [x1 x2], x1' = -a x1 + n, x2' = x1 - a x2, n white of intensity pi.
 
@@ -51,7 +74,9 @@ def _cascade_covariance(a: float, dt: float) -> np.ndarray:
 
 
 class DrydenGust:
-    """Seeded Dryden gust generator: ``sample()`` advances dt and returns [u_g v_g w_g] (m/s, body).
+    """Seeded Dryden gust generator: ``sample()`` advances dt and returns [u_g v_g w_g] (m/s).
+
+    The components are in the turbulence frame (``turbulence_to_ned``), not in body axes.
 
     The filter states start from their stationary distribution, so there is no warm-up transient.
     """
@@ -77,7 +102,7 @@ class DrydenGust:
         self.gust = self._output()
 
     def sample(self) -> np.ndarray:
-        """Advance one period and return the gust [u_g v_g w_g] in m/s, body frame."""
+        """Advance one period and return the gust [u_g v_g w_g] in m/s, turbulence frame."""
         self._x_u = self._phi_u * self._x_u + self._scale_u * self.rng.standard_normal()
         for j in range(2):
             self._x_vw[j] = self._Phi[j] @ self._x_vw[j] + self._chol[j] @ self.rng.standard_normal(2)

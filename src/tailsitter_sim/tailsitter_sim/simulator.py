@@ -16,7 +16,7 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from .environment import DrydenGust
+from .environment import DrydenGust, turbulence_heading, turbulence_to_ned
 from .frames import (INPUT_NAMES, QUATERNION, as_vector, quaternion_from_rotation_vector, quaternion_multiply,
                      rotation_body_to_ned, state12_from_x13, x13_from_state12)
 from .plant import Plant
@@ -57,6 +57,8 @@ class SimConfig(_Config):
     turbulence: Literal["none", "light", "moderate", "severe"] = "none"
     turbulence_altitude: float = Field(10.0, gt=0, description="m, sets the MIL-F-8785C intensities/lengths")
     turbulence_airspeed: float = Field(7.2, gt=0, description="m/s, frozen-turbulence airspeed of the filters")
+    turbulence_heading: float = Field(
+        0.0, description="rad from north, clockwise: direction of u_g when the steady wind has no horizontal part")
     sensor_noise: SensorNoise = SensorNoise()
     ground_contact: bool = True
 
@@ -88,6 +90,7 @@ class Simulator:
         # exact zero-order-hold discretisation of the lag over one substep
         self._lag_gain = np.where(tau > 0, -np.expm1(-self.substep_dt / np.where(tau > 0, tau, 1.0)), 1.0)
         self._wind_ned = np.array(self.config.wind_ned, dtype=float)
+        self._turbulence_to_ned = turbulence_to_ned(turbulence_heading(self._wind_ned, self.config.turbulence_heading))
         self.reset()
 
     # ------------------------------------------------------------------ set-up
@@ -123,12 +126,12 @@ class Simulator:
         self.crashed = False
         noise_seq, gust_seq = np.random.SeedSequence(self.seed).spawn(2)
         self._noise_rng = np.random.default_rng(noise_seq)
-        self.gust_body = np.zeros(3)
         self._gust = None
+        self._set_gust(np.zeros(3))
         if self.config.turbulence != "none":
             self._gust = DrydenGust(self.config.turbulence, self.config.turbulence_altitude,
                                     self.config.turbulence_airspeed, self.dt, np.random.default_rng(gust_seq))
-            self.gust_body = self._gust.gust.copy()
+            self._set_gust(self._gust.gust)
         self._measure()
 
     def reset_state12(self, y12, delta=None) -> None:
@@ -140,6 +143,11 @@ class Simulator:
     def t(self) -> float:
         """Simulated time, s (step count / rate, no accumulated rounding)."""
         return self.step_count / self.config.rate_hz
+
+    @property
+    def gust_body(self) -> np.ndarray:
+        """This step's Dryden gust in body FRD axes at the current attitude, m/s."""
+        return rotation_body_to_ned(self.x13[QUATERNION]).T @ self.gust_ned
 
     def state12(self) -> np.ndarray:
         """The true state as the paper's 12-vector."""
@@ -159,7 +167,7 @@ class Simulator:
         g_body = rotation_body_to_ned(x[QUATERNION]).T @ np.array([0.0, 0.0, self.plant.gravity])
         if self.on_ground:
             return -g_body  # the ground carries the weight
-        fm = self.plant.forces_moments(x, self.delta, self._wind_ned, self.gust_body)
+        fm = self.plant.forces_moments(x, self.delta, self._air_ned)
         return fm[:3] / self.plant.mass - g_body
 
     # ------------------------------------------------------------------ stepping
@@ -175,7 +183,7 @@ class Simulator:
                                 f"non-finite command {cmd.tolist()} rejected; holding {self.command.tolist()}",
                                 {"count": self.rejected_commands}))
         if self._gust is not None:
-            self.gust_body = self._gust.sample().copy()
+            self._set_gust(self._gust.sample())
         if not self.crashed:
             for i in range(self.config.substeps):
                 t_sub = (self.step_count + (i + 1) / self.config.substeps) / self.config.rate_hz
@@ -187,9 +195,14 @@ class Simulator:
         self._measure()
         return events
 
+    def _set_gust(self, gust_turbulence_frame: np.ndarray) -> None:
+        """Hold a new gust sample (turbulence frame) as ``gust_ned`` and the total wind ``_air_ned``."""
+        self.gust_ned = self._turbulence_to_ned @ gust_turbulence_frame
+        self._air_ned = self._wind_ned + self.gust_ned
+
     def _substep(self, t_sub: float) -> list[Event]:
         if self.on_ground:
-            fm = self.plant.forces_moments(self.x13, self.delta, self._wind_ned, self.gust_body)
+            fm = self.plant.forces_moments(self.x13, self.delta, self._air_ned)
             f_down = (rotation_body_to_ned(self.x13[QUATERNION]) @ fm[:3])[2]
             if f_down >= 0:
                 return []  # the ground holds the vehicle: no sinking, sliding or turning
@@ -197,7 +210,7 @@ class Simulator:
             events = [Event(t_sub, "liftoff", f"net upward force {-f_down:.3f} N", {"net_up_force": float(-f_down)})]
         else:
             events = []
-        x_next = self.plant.rk4_step(self.x13, self.delta, self.substep_dt, self._wind_ned, self.gust_body)
+        x_next = self.plant.rk4_step(self.x13, self.delta, self.substep_dt, self._air_ned)
         if self.config.ground_contact and x_next[2] >= 0:
             events.append(self._touch_ground(t_sub, x_next))
         else:
