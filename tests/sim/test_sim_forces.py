@@ -142,3 +142,43 @@ def test_zero_airspeed_is_finite():
     fm = vbat.forces_moments(x, [0.1, -0.1, 0.0, 0.1])
     assert np.all(np.isfinite(fm))
     np.testing.assert_allclose(fm, [-1.5 * 9.81, 0, 0, 0, 0, 0], atol=1e-12)  # only weight, along -x
+
+
+ALPHAS = np.linspace(-math.pi, math.pi, 62_832)[1:]  # (-pi, pi], step 1e-4 rad
+
+
+def test_pitch_moment_is_the_books_linear_one_for_the_aerosonde():
+    for alpha in ALPHAS[::100]:
+        assert dyn.pitch_moment_coefficient(alpha, P) == 0.0135 + -2.74 * alpha  # C_m0 + C_ma alpha, bit for bit
+
+
+def test_high_alpha_pitch_moment_is_bounded_and_continuous():
+    vbat = Plant("vbat").params
+    C_m = np.array([dyn.pitch_moment_coefficient(a, vbat) for a in ALPHAS])
+    assert np.abs(C_m).max() == pytest.approx(0.5, abs=1e-9)  # |C_m90| at +-90 deg (linear: 1.9 at 180 deg)
+    assert np.abs(np.diff(C_m)).max() < 1e-4  # slope below 1 per rad: no jump anywhere
+    assert abs(dyn.pitch_moment_coefficient(math.pi, vbat) - dyn.pitch_moment_coefficient(-math.pi, vbat)) < 1e-12
+    assert np.all(C_m[(ALPHAS > 0.3) & (ALPHAS < math.pi - 0.01)] < 0)  # nose down: restoring towards alpha = 0
+    assert np.all(C_m[(ALPHAS < -0.3) & (ALPHAS > -math.pi + 0.01)] > 0)
+
+
+def test_high_alpha_pitch_moment_leaves_the_attached_range_alone():
+    vbat = Plant("vbat").params
+    attached = ALPHAS[np.abs(ALPHAS) <= 0.1]  # half the stall angle alpha0 = 0.2 rad
+    linear = 0.02 - 0.6 * attached
+    C_m = np.array([dyn.pitch_moment_coefficient(a, vbat) for a in attached])
+    assert np.abs(C_m - linear).max() < 1e-3
+    alpha_trim = math.radians(1.386)
+    assert dyn.pitch_moment_coefficient(alpha_trim, vbat) == pytest.approx(0.02 - 0.6 * alpha_trim, abs=1e-5)
+
+
+def test_elevator_holds_the_worst_gust_moment_in_hover():
+    """In hover a 3-sigma light gust (4.4 m/s) from any direction in the pitch plane makes less
+    pitching moment than the full elevator in the slipstream (the linear C_m gave 3x more)."""
+    vbat = Plant("vbat")
+    trim = trim_hover(vbat)
+    thrust, _ = dyn.propeller(0.0, trim.delta[2], vbat.params)
+    authority = abs(dyn.slipstream_surfaces(thrust, 0.0, 0.4, 0.0, vbat.params)[4])
+    worst = max(abs(vbat.forces_moments(trim.x13, trim.delta, gust_body=4.4 * np.array([math.cos(a), 0, math.sin(a)]))[4])
+                for a in np.linspace(-math.pi, math.pi, 361))
+    assert worst < 0.8 * authority

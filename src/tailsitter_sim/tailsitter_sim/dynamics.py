@@ -16,10 +16,10 @@ import numpy as np
 from numba import njit
 
 from .params import (
-    A_PROP, AR, ALPHA0, B, C, C_D90, C_DDE, C_DP, C_DQ, C_L0, C_LA, C_LDE, C_LL0, C_LLB,
+    A_PROP, AR, ALPHA0, B, C, C_D90, C_M90, C_DDE, C_DP, C_DQ, C_L0, C_LA, C_LDE, C_LL0, C_LLB,
     C_LLDA, C_LLDR, C_LLP, C_LLR, C_LQ, C_M0, C_MA, C_MDE, C_MQ, C_N0, C_NB, C_NDA, C_NDR,
     C_NP, C_NR, C_PROP, C_Y0, C_YB, C_YDA, C_YDR, C_YP, C_YR, E_OSWALD, GAMMA1, GAMMA2,
-    GAMMA3, GAMMA4, GAMMA5, GAMMA6, GAMMA7, GAMMA8, GRAVITY, HIGH_ALPHA_ON, JY, K_MOTOR,
+    GAMMA3, GAMMA4, GAMMA5, GAMMA6, GAMMA7, GAMMA8, GRAVITY, HIGH_ALPHA_MOMENT_ON, HIGH_ALPHA_ON, JY, K_MOTOR,
     K_OMEGA, K_TP, M_SIGMOID, MASS, RHO, S, S_PROP, SLIPSTREAM_ON, SURFACE_FRACTION,
 )
 
@@ -94,6 +94,21 @@ def lift_drag_coefficients(alpha, P):
 
 
 @_jit
+def pitch_moment_coefficient(alpha, P):
+    """Static C_m(alpha): C_m0 + C_ma alpha (eq 17), optionally blended to C_m90 sin(alpha).
+
+    The blend uses the lift's sigma (B&M eq 4.10): beyond stall the centre of pressure moves
+    aft towards mid-chord and the moment follows the flat plate's normal force, bounded by
+    |C_m90| for every alpha in (-pi, pi] instead of growing with C_ma alpha.
+    """
+    C_m_linear = P[C_M0] + P[C_MA] * alpha
+    if P[HIGH_ALPHA_MOMENT_ON] == 0.0:
+        return C_m_linear
+    s = sigma(alpha, P[M_SIGMOID], P[ALPHA0])
+    return (1.0 - s) * C_m_linear + s * P[C_M90] * math.sin(alpha)
+
+
+@_jit
 def gravity_force(x, P):
     """Weight in body axes (eq 13-15 gravity terms, quaternion form of B&M eq 4.19), N."""
     e0, e1, e2, e3 = x[6], x[7], x[8], x[9]
@@ -131,7 +146,7 @@ def longitudinal_aero(Va, alpha, q, delta_e, P):
     damp = 0.25 * rho * Va * S_ * c  # qbar S c / (2 Va)
     fx = qbar_S * (C_X + C_Xde * delta_e) + damp * C_Xq * q
     fz = qbar_S * (C_Z + C_Zde * delta_e) + damp * C_Zq * q
-    m = qbar_S * c * (P[C_M0] + P[C_MA] * alpha + P[C_MDE] * delta_e) + damp * c * P[C_MQ] * q
+    m = qbar_S * c * (pitch_moment_coefficient(alpha, P) + P[C_MDE] * delta_e) + damp * c * P[C_MQ] * q
     return fx, fz, m
 
 

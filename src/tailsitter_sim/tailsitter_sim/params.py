@@ -23,6 +23,7 @@ PARAM_NAMES = (
     "S_prop", "C_prop", "k_motor", "k_Tp", "k_Omega",
     "slipstream_on", "A_prop", "surface_fraction",
     "high_alpha_on", "C_D90",
+    "high_alpha_moment_on", "C_m90",
 )
 (MASS, GRAVITY, RHO, JY,
  GAMMA1, GAMMA2, GAMMA3, GAMMA4, GAMMA5, GAMMA6, GAMMA7, GAMMA8,
@@ -35,7 +36,8 @@ PARAM_NAMES = (
  C_N0, C_NB, C_NP, C_NR, C_NDA, C_NDR,
  S_PROP, C_PROP, K_MOTOR, K_TP, K_OMEGA,
  SLIPSTREAM_ON, A_PROP, SURFACE_FRACTION,
- HIGH_ALPHA_ON, C_D90) = range(len(PARAM_NAMES))
+ HIGH_ALPHA_ON, C_D90,
+ HIGH_ALPHA_MOMENT_ON, C_M90) = range(len(PARAM_NAMES))
 
 
 def gammas(Jx: float, Jy: float, Jz: float, Jxz: float) -> tuple[float, ...]:
@@ -63,14 +65,18 @@ def pack_vehicle(vehicle: Vehicle) -> np.ndarray:
         "k_Tp": prop.k_Tp, "k_Omega": prop.k_Omega,
         "slipstream_on": 0.0, "A_prop": 1.0, "surface_fraction": 0.0,
         "high_alpha_on": 0.0, "C_D90": 0.0,
+        "high_alpha_moment_on": 0.0, "C_m90": 0.0,
     }
     values.update(zip(("Gamma1", "Gamma2", "Gamma3", "Gamma4", "Gamma5", "Gamma6", "Gamma7", "Gamma8"),
                       gammas(ph.Jx, ph.Jy, ph.Jz, ph.Jxz)))
     values.update(aero.model_dump())
     if vehicle.tailsitter is not None:
-        slip, drag = vehicle.tailsitter.slipstream, vehicle.tailsitter.high_alpha_drag
+        ts = vehicle.tailsitter
+        slip, drag, moment = ts.slipstream, ts.high_alpha_drag, ts.high_alpha_moment
         if slip.enabled:
             values.update(slipstream_on=1.0, A_prop=slip.A_prop, surface_fraction=slip.surface_fraction)
         if drag.enabled:
             values.update(high_alpha_on=1.0, C_D90=drag.C_D90)
+        if moment.enabled:
+            values.update(high_alpha_moment_on=1.0, C_m90=moment.C_m90)
     return np.array([float(values[name]) for name in PARAM_NAMES])

@@ -108,9 +108,17 @@ class HighAlphaDrag(_Section):
     C_D90: float = Field(gt=0, description="flat-plate drag coefficient at alpha = 90 deg")
 
 
+class HighAlphaMoment(_Section):
+    """Pitching moment blended to a bounded flat-plate form beyond stall: C_m90 sin(alpha)."""
+
+    enabled: bool
+    C_m90: float = Field(lt=0, description="pitching-moment coefficient at alpha = 90 deg (nose down)")
+
+
 class TailSitter(_Section):
     slipstream: Slipstream
     high_alpha_drag: HighAlphaDrag
+    high_alpha_moment: HighAlphaMoment
 
 
 class Actuators(_Section):

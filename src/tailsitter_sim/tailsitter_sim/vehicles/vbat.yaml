@@ -64,6 +64,9 @@ tailsitter:
   high_alpha_drag:
     enabled: true
     C_D90: 1.2             # flat-plate drag at 90 deg, low aspect ratio
+  high_alpha_moment:
+    enabled: true
+    C_m90: -0.5            # pitching moment at 90 deg: C_D90 on mid-chord, 0.41 c behind the CG
 actuators:
   delta_a_max: 0.4   # rad
   delta_e_max: 0.4   # rad
