@@ -3,7 +3,7 @@
 One ``step(command)`` advances one output period 1/rate_hz: the command is validated
 (NaN/Inf rejected, last valid command held), clipped to the vehicle's limits, passed through
 the optional first-order actuator lag, and held over ``substeps`` RK4 steps; ground contact is
-resolved after every substep. Everything random (turbulence, sensor noise) comes from numpy
+resolved after every substep. Everything random (turbulence, state and air-data noise) comes from numpy
 Generators seeded from ``seed``, each with its own stream, drawn in a fixed order once per
 step: the same seed gives the same numbers, bit for bit.
 """
@@ -37,7 +37,7 @@ class ActuatorLag(_Config):
 
 
 class SensorNoise(_Config):
-    """Gaussian noise on the measured state and the IMU (standard deviations)."""
+    """Gaussian noise on the measured state, the IMU and the air data (standard deviations)."""
 
     enabled: bool = False
     position: float = Field(0.02, ge=0, description="m, each NED axis")
@@ -45,6 +45,8 @@ class SensorNoise(_Config):
     attitude: float = Field(0.002, ge=0, description="rad, small rotation about each body axis")
     rates: float = Field(0.002, ge=0, description="rad/s, each body axis (also the gyro)")
     accel: float = Field(0.05, ge=0, description="m/s^2, specific force, each body axis")
+    airspeed: float = Field(0.2, ge=0, description="m/s, pitot-static airspeed Va")
+    flow_angle: float = Field(0.02, ge=0, description="rad, each of the vanes' alpha and beta")
 
 
 class SimConfig(_Config):
@@ -124,8 +126,9 @@ class Simulator:
         self.step_count = 0
         self.rejected_commands = 0
         self.crashed = False
-        noise_seq, gust_seq = np.random.SeedSequence(self.seed).spawn(2)
+        noise_seq, gust_seq, air_data_seq = np.random.SeedSequence(self.seed).spawn(3)
         self._noise_rng = np.random.default_rng(noise_seq)
+        self._air_data_rng = np.random.default_rng(air_data_seq)
         self._gust = None
         self._set_gust(np.zeros(3))
         if self.config.turbulence != "none":
@@ -156,6 +159,18 @@ class Simulator:
     def measured_x13(self) -> np.ndarray:
         """The state with this step's sensor noise (the true state when noise is off)."""
         return self._measured.copy()
+
+    def air_data(self) -> np.ndarray:
+        """True [Va alpha beta] (m/s, rad, rad) relative to the air: steady wind plus this step's gust."""
+        return np.array(self.plant.air_data(self.x13, self._air_ned))
+
+    def measured_air_data(self) -> np.ndarray:
+        """[Va alpha beta] of the pitot-static probe and vanes, with this step's noise if enabled.
+
+        Noise is Gaussian (``sensor_noise.airspeed``, ``flow_angle``), not clipped: at rest Va
+        reads around 0 and may be negative; alpha is wrapped to [-pi, pi], beta is not folded.
+        """
+        return self._measured_air_data.copy()
 
     def imu(self) -> tuple[np.ndarray, np.ndarray]:
         """(gyro rad/s, specific force m/s^2), body FRD, with this step's noise if enabled."""
@@ -238,13 +253,18 @@ class Simulator:
                      values)
 
     def _measure(self) -> None:
-        """Draw this step's sensor noise (fixed order: position, velocity, attitude, rates, accel)."""
+        """Draw this step's sensor noise (fixed order: position, velocity, attitude, rates, accel;
+        the air data [Va alpha beta] from its own stream)."""
         x = self.x13
         accel = self.specific_force()
+        air = self.air_data()
         noise = self.config.sensor_noise
         if not noise.enabled:
-            self._measured, self._gyro, self._accel = x.copy(), x[10:13].copy(), accel
+            self._measured, self._gyro, self._accel, self._measured_air_data = x.copy(), x[10:13].copy(), accel, air
             return
+        air += np.array([noise.airspeed, noise.flow_angle, noise.flow_angle]) * self._air_data_rng.standard_normal(3)
+        air[1] = math.remainder(air[1], 2.0 * math.pi)
+        self._measured_air_data = air
         n = self._noise_rng.standard_normal(15)
         measured = x.copy()
         measured[0:3] += noise.position * n[0:3]
