@@ -20,6 +20,10 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-pydantic</exec_depend>
 
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <!-- mcap and rosbags have no rosdep key: pip install -r requirements.txt (pinned) -->
+
   <test_depend>python3-pytest</test_depend>
 
   <export>
