@@ -5,7 +5,8 @@ from conftest import SCALING
 from tailsitter_wnn_id.factory import make_identifier
 
 STEPS, WARMUP = 2000, 500
-LMS = {"scaling": SCALING, "mu_w": 0.3, "mu_c": 0.3, "mu_d": 0.3}
+# the linear system's states are all first-order lags, none a ramp: every output as a level
+LMS = {"scaling": SCALING, "mu_w": 0.3, "mu_c": 0.3, "mu_d": 0.3, "increment_outputs": ()}
 
 
 def _relative_rms(errors, ys):

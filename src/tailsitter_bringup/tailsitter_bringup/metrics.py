@@ -21,16 +21,11 @@ from typing import Callable
 import numpy as np
 from tailsitter_awpid.attitude import attitude_error
 from tailsitter_sim.frames import STATE_NAMES, rotation_body_to_ned, state12_from_x13
+from tailsitter_wnn_id.evaluation import PAPER_TABLE7  # the one copy of the paper's Table 7
+from tailsitter_wnn_id.identifier import ANGLES, wrap_to_pi
 
 from .config import CriteriaConfig
 
-PAPER_TABLE7 = {
-    "identification": {"phi": 0.226, "theta": 0.103, "psi": 0.083},  # Figure 8 (rad)
-    "takeoff": {"pn": 0.483, "pe": 0.505, "pd": 0.314},  # Figure 9, X Y Z (m)
-    "cruise": {"phi": 0.050, "theta": 0.041, "psi": 0.043},  # Figure 15 (rad)
-    "landing": {"pn": 0.633, "pe": 0.618, "pd": 0.622},  # Figure 16, X Y Z (m)
-}
-"""The paper's Table 7 RMS errors per phase, under our variable names (targets: half of these)."""
 
 CONTACT_ALTITUDE_M = 1e-3
 """h at or below this counts as standing on the ground (pd = 0 is the ground plane)."""
@@ -187,13 +182,16 @@ def tracking_window(rec: FlightRecord) -> np.ndarray:
 
 
 def identification_rms(rec: FlightRecord, warmup_s: float) -> dict[str, dict[str, float]]:
-    """Per identifier, RMS of y - y_hat per state after ``warmup_s`` (paper state names)."""
+    """Per identifier, RMS of y - y_hat per state after ``warmup_s`` (paper state names);
+    angle errors wrapped to (-pi, pi]."""
     y = np.array([state12_from_x13(x) for x in rec.x_meas])
     keep = rec.t >= rec.t[0] + warmup_s
-    return {
-        name: {s: rms(y[keep, i] - y_hat[keep, i]) for i, s in enumerate(STATE_NAMES)}
-        for name, y_hat in rec.estimates.items()
-    }
+    out = {}
+    for name, y_hat in rec.estimates.items():
+        error = y[keep] - y_hat[keep]
+        error[:, ANGLES] = wrap_to_pi(error[:, ANGLES])
+        out[name] = {s: rms(error[:, i]) for i, s in enumerate(STATE_NAMES)}
+    return out
 
 
 def compute_metrics(

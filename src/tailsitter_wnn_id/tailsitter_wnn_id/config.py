@@ -9,6 +9,7 @@ from __future__ import annotations
 from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
+from tailsitter_sim.frames import STATE_NAMES
 
 N_OUTPUTS = 12
 N_INPUTS = 4
@@ -48,6 +49,9 @@ class GuardConfig(_Strict):
 
     max_param: float = Field(1e4, gt=0.0, description="bound on |each adaptive parameter| (normalised units)")
     max_output: float = Field(100.0, gt=0.0, description="bound on |each estimate| in normalised units")
+    max_error: float = Field(
+        10.0, gt=0.0, description="bound on |each a-priori error y_n - y_hat_n| beyond the measurement's own step |y_n(k) - y_n(k-1)|, normalised units (a runaway estimate)"
+    )
     snapshot_interval: int = Field(10, ge=1, description="updates between snapshots of good parameters")
 
 
@@ -63,6 +67,11 @@ class RemediesConfig(_Strict):
     decay: float = Field(0.0, ge=0.0, lt=1.0, description="per-update decay of the parameters towards their initial values (0 = off)")
     normalized: bool = Field(False, description="normalised LMS: output i's step is divided by epsilon + |d y_hat_i / d theta|^2")
     epsilon: float = Field(0.01, gt=0.0, description="regulariser of the normalised LMS (normalised units squared)")
+    stability_limit: float = Field(
+        1.0, ge=0.0, lt=2.0,
+        description="bound on output i's LMS stability number sum_r mu_r g_ir^2 (plain LMS diverges above 2): "
+        "a larger step is scaled down to it; inactive while plain LMS is stable (0 = off)",
+    )
 
 
 class WNNConfig(_Strict):
@@ -89,6 +98,10 @@ class WNNConfig(_Strict):
     a_init: tuple[float, float] = Field((1.0, 5.0), description="uniform range of the initial dilation a")
     b_init: tuple[float, float] = Field((0.0, 10.0), description="uniform range of the initial translation b")
     param_init_scale: float = Field(0.1, gt=0.0, description="w and c start uniform in +-this; d starts at [1, 0, ...] plus +-this/10")
+    increment_outputs: tuple[str, ...] = Field(
+        ("pn", "pe", "pd"), description="outputs identified through their per-step change y(k) - y(k-1) (docs/wnn.md)"
+    )
+    increment_scale: float = Field(0.1, gt=0.0, description="normalisation of the increments, output unit per update (m)")
     scaling: ScalingConfig = ScalingConfig()
     remedies: RemediesConfig = RemediesConfig()
     guard: GuardConfig = GuardConfig()
@@ -101,6 +114,9 @@ class WNNConfig(_Strict):
             raise ValueError(f"a_init: low {self.a_init[0]} is below a_min {self.a_min}")
         if self.b_init[0] > self.b_init[1]:
             raise ValueError(f"b_init: need low <= high, got {self.b_init}")
+        unknown = set(self.increment_outputs) - set(STATE_NAMES)
+        if unknown:
+            raise ValueError(f"increment_outputs: unknown state(s) {sorted(unknown)}, expected names of {STATE_NAMES}")
         return self
 
 

@@ -9,14 +9,24 @@ from __future__ import annotations
 import numpy as np
 from tailsitter_sim.frames import STATE_NAMES
 
-from .identifier import IdentifierOutput
+from .identifier import ANGLES, IdentifierOutput, wrap_to_pi
 
-# Paper Table 7, row "Figure 8" (online identification of the attitude), taken as rad
-PAPER_TABLE7_FIGURE8 = {"phi": 0.226, "theta": 0.103, "psi": 0.083}
+PAPER_TABLE7 = {
+    "identification": {"phi": 0.226, "theta": 0.103, "psi": 0.083},  # Figure 8 (rad)
+    "takeoff": {"pn": 0.483, "pe": 0.505, "pd": 0.314},  # Figure 9, X Y Z (m)
+    "cruise": {"phi": 0.050, "theta": 0.041, "psi": 0.043},  # Figure 15 (rad)
+    "landing": {"pn": 0.633, "pe": 0.618, "pd": 0.622},  # Figure 16, X Y Z (m)
+}
+"""The paper's Table 7 RMS errors per phase, under our variable names (the one copy in the
+repository: tailsitter_bringup.metrics imports it; targets there are half of these)."""
+
+# row "Figure 8": online identification of the attitude, taken as rad
+PAPER_TABLE7_FIGURE8 = PAPER_TABLE7["identification"]
 
 
 def rms_after_warmup(t, y, y_hat, warmup_s: float) -> dict[str, float]:
-    """RMS over the samples with t >= warmup_s (s) of y - y_hat, per state of y12.
+    """RMS over the samples with t >= warmup_s (s) of y - y_hat, per state of y12, angle
+    errors wrapped to (-pi, pi].
 
     t: (K,) s; y, y_hat: (K, 12) in the paper's order and units. ValueError if no sample is
     left after the warm-up.
@@ -27,7 +37,9 @@ def rms_after_warmup(t, y, y_hat, warmup_s: float) -> dict[str, float]:
     keep = t >= warmup_s
     if not keep.any():
         raise ValueError(f"warmup_s = {warmup_s} s leaves no sample (last t = {t.max() if t.size else None} s)")
-    rms = np.sqrt(np.mean((y[keep] - y_hat[keep]) ** 2, axis=0))
+    error = y[keep] - y_hat[keep]
+    error[:, ANGLES] = wrap_to_pi(error[:, ANGLES])
+    rms = np.sqrt(np.mean(error**2, axis=0))
     return {name: float(value) for name, value in zip(STATE_NAMES, rms)}
 
 

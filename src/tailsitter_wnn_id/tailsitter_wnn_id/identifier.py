@@ -4,6 +4,13 @@ An identifier is updated once per step with ``u_prev`` = u(k-1) (the command app
 [t_{k-1}, t_k)) and ``y`` = y(k), the paper's 12-state vector ``pn pe pd u v w p q r phi theta
 psi`` (m, m/s, rad/s, rad). It returns its estimate y_hat(k) made *before* seeing y(k) (the
 a-priori estimate), the error of eq 24 and the sensitivity d y_hat / d u(k-1).
+
+Angles (phi theta psi) are unwrapped before the model sees them (a jump of the measured angle
+by about 2 pi is taken as the continuation of the angle), the estimate is returned wrapped to
+(-pi, pi] and the error is wrapped too (``wrap_to_pi``). Outputs listed as *increments* are
+identified through their per-step change around its first value: the model's target is
+``(y(k) - y(k-1) - dy0) / increment_scale`` with ``dy0 = y(1) - y(0)``, and ``y_hat(k) =
+y(k-1) + dy0 + increment_scale * (model output)``.
 """
 from __future__ import annotations
 
@@ -15,6 +22,13 @@ import numpy as np
 from tailsitter_sim.frames import as_vector
 
 from .config import N_INPUTS, N_OUTPUTS, GuardConfig, ScalingConfig
+
+ANGLES = np.array([9, 10, 11])  # phi theta psi in y12
+
+
+def wrap_to_pi(angle):
+    """Angle(s) in rad wrapped to (-pi, pi]."""
+    return np.pi - np.mod(np.pi - np.asarray(angle, dtype=float), 2.0 * np.pi)
 
 
 @dataclass(frozen=True)
@@ -42,14 +56,19 @@ class OnlineIdentifier(ABC):
 
     name: str = "identifier"
 
-    def __init__(self, scaling: ScalingConfig, guard: GuardConfig):
-        self._y_scale = np.asarray(scaling.output_scale, dtype=float)
+    def __init__(self, scaling: ScalingConfig, guard: GuardConfig, increments: np.ndarray | None = None,
+                 increment_scale: float = 1.0):
+        """``increments``: (12,) bool, outputs identified through their per-step change, in
+        units of ``increment_scale`` (the output's unit per update)."""
+        self._increments = np.zeros(N_OUTPUTS, bool) if increments is None else np.asarray(increments, bool)
+        self._y_scale = np.where(self._increments, increment_scale, np.asarray(scaling.output_scale, dtype=float))
         self._u_scale = np.asarray(scaling.input_scale, dtype=float)
         self._sensitivity_scale = self._y_scale[:, None] / self._u_scale[None, :]
         self._guard = guard
         # |x_j| <= bound for every j whenever x @ x <= bound^2: a one-operation fast test
         self._max_output_sq = guard.max_output**2
         self._max_param_sq = guard.max_param**2
+        self._max_error_sq = guard.max_error**2
         self.theta = np.empty(0)
         self.reset()
 
@@ -68,6 +87,8 @@ class OnlineIdentifier(ABC):
         self._y0: np.ndarray | None = None
         self._last_u: np.ndarray | None = None
         self._last_y: np.ndarray | None = None
+        self._y_prev: np.ndarray | None = None  # y(k-1), angles unwrapped
+        self._dy0 = np.zeros(N_OUTPUTS)  # operating point of the increment outputs
         self._reset_model()
         self._good_theta = self.theta.copy()
 
@@ -84,17 +105,28 @@ class OnlineIdentifier(ABC):
             zeros = np.zeros(N_OUTPUTS)
             return IdentifierOutput(zeros, zeros.copy(), np.zeros((N_OUTPUTS, N_INPUTS)))
         if self._u0 is None:
-            self._u0, self._y0 = u.copy(), y.copy()
-            self._start((u - self._u0) / self._u_scale, (y - self._y0) / self._y_scale)
+            self._u0, self._y0, self._y_prev = u.copy(), y.copy(), y.copy()
+            self._dy0 = np.zeros(N_OUTPUTS)
+            self._start((u - self._u0) / self._u_scale, np.zeros(N_OUTPUTS))
+        y = y.copy()
+        y[ANGLES] = self._y_prev[ANGLES] + wrap_to_pi(y[ANGLES] - self._y_prev[ANGLES])  # continuous angles
+        if self.updates == 1:  # second sample: the operating point of the increments, y(1) - y(0)
+            self._dy0 = np.where(self._increments, y - self._y_prev, 0.0)
+        origin = np.where(self._increments, self._y_prev + self._dy0, self._y0)
         u_n = (u - self._u0) / self._u_scale
-        y_n = (y - self._y0) / self._y_scale
+        y_n = (y - origin) / self._y_scale
         y_hat_n, sens_n = self._predict(u_n)
-        if not y_hat_n @ y_hat_n <= self._max_output_sq:  # fast test; NaN compares False
-            bad = np.flatnonzero(~(np.abs(y_hat_n) <= self._guard.max_output))
+        error_n = y_n - y_hat_n
+        if not (y_hat_n @ y_hat_n <= self._max_output_sq and error_n @ error_n <= self._max_error_sq):
+            # fast tests (NaN compares False): a runaway estimate, or one further from the
+            # measurement than max_error plus the measurement's own step (a jump is no runaway)
+            allowed = self._guard.max_error + np.abs(y - self._y_prev) / self._y_scale
+            bad = np.flatnonzero(~((np.abs(y_hat_n) <= self._guard.max_output) & (np.abs(error_n) <= allowed)))
             if bad.size:
                 self._trip(bad)
                 y_hat_n, sens_n = self._predict(u_n)
-        self._learn(y_n - y_hat_n)
+                error_n = y_n - y_hat_n
+        self._learn(error_n)
         self._advance(u_n, y_n, y_hat_n)
         self.updates += 1
         if not self.theta @ self.theta <= self._max_param_sq:
@@ -103,9 +135,12 @@ class OnlineIdentifier(ABC):
                 self._trip(np.arange(N_OUTPUTS) if (owners < 0).any() else np.unique(owners))
         elif self.updates % self._guard.snapshot_interval == 0:
             self._good_theta[:] = self.theta
-        y_hat = self._y0 + self._y_scale * y_hat_n
-        sensitivity = sens_n * self._sensitivity_scale
-        return IdentifierOutput(y_hat, y - y_hat, sensitivity)
+        self._y_prev = y
+        y_hat = origin + self._y_scale * y_hat_n
+        error = y - y_hat
+        y_hat[ANGLES] = wrap_to_pi(y_hat[ANGLES])
+        error[ANGLES] = wrap_to_pi(error[ANGLES])
+        return IdentifierOutput(y_hat, error, sens_n * self._sensitivity_scale)
 
     # ----- guard and screening ------------------------------------------------------------
     def _screen(self, value: np.ndarray, last_attr: str) -> np.ndarray | None:

@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from tailsitter_sim.frames import STATE_NAMES
+
 from .config import N_INPUTS, N_OUTPUTS, WNNConfig
 from . import wnn_kernels as kernels
 from .identifier import OnlineIdentifier
@@ -42,7 +44,8 @@ class WNNIdentifier(OnlineIdentifier):
         self._row_rates = np.concatenate([np.full(width, rates[key]) for key, width in self._widths.items()])
         self._owner = np.repeat(np.arange(N_OUTPUTS), self._row_rates.size)
         self._time_lags = -config.dt_s * np.arange(1, M + 1)  # t(k-m) - t(k), m = 1..M
-        super().__init__(config.scaling, config.guard)
+        increments = np.isin(STATE_NAMES, config.increment_outputs)
+        super().__init__(config.scaling, config.guard, increments, config.increment_scale)
 
     def _views(self, rows: np.ndarray) -> dict[str, np.ndarray]:
         """Named views w, a, b (12, L), c (12, 4, M), d (12, N) of a (12, row) array."""
@@ -123,7 +126,7 @@ class WNNIdentifier(OnlineIdentifier):
         # Delta theta = -dE_i/dtheta = e_i dy_hat_i/dtheta (eq 26); theta += mu Delta theta (eqs 27-31),
         # then the projection a >= a_min
         kernels.lms_step(self._rows, self._grad_rows, self._row_rates, error_n, factor, rem.normalized,
-                         rem.epsilon, rem.max_step, cfg.a_min, cfg.n_wavelets)
+                         rem.epsilon, rem.stability_limit, rem.max_step, cfg.a_min, cfg.n_wavelets)
         if rem.decay > 0.0:
             self.theta -= rem.decay * (self.theta - self._theta0)
 

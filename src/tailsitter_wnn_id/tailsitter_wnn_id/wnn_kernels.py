@@ -91,8 +91,9 @@ def wavelet_gradients(T, G, basis, u, L, M):
 
 
 @_jit
-def lms_step(T, G, rates, error, factor, normalized, epsilon, max_step, a_min, L):
-    """theta += factor mu e dy/dtheta (eqs 26-31), per output; optional NLMS and step bound; a >= a_min."""
+def lms_step(T, G, rates, error, factor, normalized, epsilon, stability_limit, max_step, a_min, L):
+    """theta += factor mu e dy/dtheta (eqs 26-31), per output; optional NLMS, stability bound
+    (step scaled down where sum_r mu_r g_r^2 > stability_limit) and step bound; a >= a_min."""
     P, R = T.shape
     for i in range(P):
         scale = factor * error[i]
@@ -101,6 +102,13 @@ def lms_step(T, G, rates, error, factor, normalized, epsilon, max_step, a_min, L
             for r in range(R):
                 norm += G[i, r] * G[i, r]
             scale /= norm
+        if stability_limit > 0.0:
+            number = 0.0  # the effective mu |g|^2 of this step: plain LMS is stable below 2
+            for r in range(R):
+                number += rates[r] * G[i, r] * G[i, r]
+            number *= factor / norm if normalized else factor
+            if number > stability_limit:
+                scale *= stability_limit / number
         for r in range(R):
             step = rates[r] * G[i, r] * scale
             if max_step > 0.0:
