@@ -10,6 +10,7 @@ from tailsitter_awpid.attitude import rotate
 from tailsitter_bringup.config import load_phase
 
 DT = 0.01
+STILL_AIR = np.zeros(3)  # [Va alpha beta] standing or hovering in still air
 
 
 def linear_sensitivity(plant, x13, delta):
@@ -32,7 +33,7 @@ def fly(phase, x0, u0, seconds, sensitivity=None):
     S = linear_sensitivity(plant, x0, u0) if sensitivity is None else sensitivity
     x, outs = x0.copy(), []
     for k in range(int(seconds / DT)):
-        out = controller.step(k * DT, x, S(k) if callable(S) else S)
+        out = controller.step(k * DT, x, S(k) if callable(S) else S, np.array(plant.air_data(x)))
         outs.append(out)
         x = plant.rk4_step(x, out.command, DT)
     return x, outs
@@ -91,10 +92,10 @@ def test_landing_cuts_the_motor_on_contact():
     x[2] = 0.0  # standing on the ground
     confirm = cfg.guidance.motor_cut_confirm_steps
     for k in range(confirm):
-        out = controller.step(k * DT, x, np.zeros((12, 4)))
+        out = controller.step(k * DT, x, np.zeros((12, 4)), STILL_AIR)
         assert out.events == (() if k < confirm - 1 else ("motor_cut",))
     assert out.command[2] == cfg.channels.delta_t.limits[0]
-    again = controller.step(DT, x, np.ones((12, 4)))
+    again = controller.step(DT, x, np.ones((12, 4)), STILL_AIR)
     assert again.events == () and again.command[2] == cfg.channels.delta_t.limits[0]
     np.testing.assert_array_equal(again.gains, out.gains)  # no adaptation after the cut
 
@@ -106,7 +107,7 @@ def test_landing_does_not_cut_the_motor_on_a_noisy_sample():
     x = trim.x13.copy()
     for k in range(50):  # 1 cm above the ground, every other sample measured 1 cm below
         x[2] = 0.01 if k % 2 else -0.01
-        out = controller.step(k * DT, x, np.zeros((12, 4)))
+        out = controller.step(k * DT, x, np.zeros((12, 4)), STILL_AIR)
         assert out.events == ()
     assert out.command[2] > cfg.channels.delta_t.limits[0]
 
@@ -129,3 +130,10 @@ def test_an_uninformative_sensitivity_cannot_destabilise_the_loop():
     lo = np.array([c.gain_min.as_tuple() for c in cfg.channels.ordered()])
     hi = np.array([c.gain_max.as_tuple() for c in cfg.channels.ordered()])
     assert np.all(gains >= lo) and np.all(gains <= hi)
+
+
+def test_air_data_of_the_wrong_shape_is_rejected_by_name():
+    controller = Controller(load_phase("cruise").controller, np.zeros(4))
+    x = np.array([0, 0, -10.0, 7.2, 0, 0, 1, 0, 0, 0, 0, 0, 0])
+    with pytest.raises(ValueError, match="air_data"):
+        controller.step(0.0, x, np.zeros((12, 4)), np.array([7.2, 0.0]))

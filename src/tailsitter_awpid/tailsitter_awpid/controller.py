@@ -73,9 +73,14 @@ class Controller:
         """(4,) s_j = sign_j * d(y_hat[row_j])/d(u_j); the PID bank screens and clips it."""
         return sensitivity.take(self._sensitivity_index) * self._sensitivity_signs
 
-    def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray) -> ControllerOutput:
-        """u(k) from the measured state x13 (see docs/architecture.md) and the (12, 4)
-        identifier sensitivity d(y_hat)/d(u) at time ``t`` (s)."""
+    def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray,
+             air_data: np.ndarray) -> ControllerOutput:
+        """u(k) at time ``t`` (s) from the measured state x13 (see docs/architecture.md), the
+        (12, 4) identifier sensitivity d(y_hat)/d(u) and the measured air data
+        ``air_data`` = [Va alpha beta] (m/s, rad, rad; ``Simulator.measured_air_data()``)."""
+        if np.shape(air_data) != (3,):
+            raise ValueError(f"air_data must be [Va alpha beta] of shape (3,), got shape {np.shape(air_data)}")
+        Va = float(air_data[0])
         pn, pe, pd, u, v, w, e0, e1, e2, e3, p, q, r = x13.tolist()
         n = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3)
         e = (e0 / n, e1 / n, e2 / n, e3 / n)
@@ -84,13 +89,12 @@ class Controller:
         ref = self.guidance.reference(t, p_ned, v_ned, e)
         v_ref = rotate_inverse(e, ref.v_ned)
         att = attitude_error(e, ref.e)
-        speed = math.sqrt(u * u + v * v + w * w)
         signals = np.array((
             ref.p_ned[0] - pn, ref.p_ned[1] - pe, ref.p_ned[2] - pd,
             v_ref[0] - u, v_ref[1] - v, v_ref[2] - w,
             -p, -q, -r,  # the rate reference is zero
             att[0], att[1], att[2],
-            ref.Va - speed, ref.h + pd,
+            ref.Va - Va, ref.h + pd,  # airspeed hold on the measured Va
         ))
         errors = self.weights @ signals
         events: tuple[str, ...] = ()

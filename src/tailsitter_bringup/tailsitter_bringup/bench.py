@@ -40,8 +40,8 @@ def component_costs(phase: str, calls: int = 2000) -> dict[str, float]:
         timed[f"identifier {name}"] = lambda identifier=identifier: identifier.update(u0, y)
     if cfg.controller is not None:
         controller = Controller(cfg.controller, u0)
-        sensitivity = np.zeros((12, 4))
-        timed["controller"] = lambda: controller.step(0.0, x, sensitivity)
+        sensitivity, air = np.zeros((12, 4)), sim.measured_air_data()
+        timed["controller"] = lambda: controller.step(0.0, x, sensitivity, air)
     timed["sim step"] = lambda: sim.step(u0)
     costs = {}
     for label, call in timed.items():

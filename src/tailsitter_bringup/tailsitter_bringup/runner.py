@@ -3,8 +3,9 @@
 The step order is docs/architecture.md's, the one the lockstep ROS graph follows:
 
     x_meas = sim.measured_x13()
+    air    = sim.measured_air_data()
     est    = identifier.update(u_prev, state12(x_meas))        # every identifier run
-    out    = controller.step(sim.t, x_meas, est[drive].sensitivity)
+    out    = controller.step(sim.t, x_meas, est[drive].sensitivity, air)
     sim.step(out.command)
     u_prev = out.command
 
@@ -70,7 +71,8 @@ def fly(cfg: PhaseConfig, seed: int) -> FlightRecord:
         t[k] = sim.t
         x_true[k] = sim.x13
         x = x_meas[k] = sim.measured_x13()
-        Va[k] = sim.plant.air_data(sim.x13, cfg.sim.wind_ned, sim.gust_body)[0]
+        air = sim.measured_air_data()
+        Va[k] = sim.air_data()[0]  # true airspeed for the metrics
         y = state12_from_x13(x)
         for name, identifier in identifiers.items():
             est = identifier.update(u_prev, y)
@@ -81,7 +83,7 @@ def fly(cfg: PhaseConfig, seed: int) -> FlightRecord:
             if name == drive:
                 sensitivity = est.sensitivity
         if controller is not None:
-            out = controller.step(t[k], x, sensitivity)
+            out = controller.step(t[k], x, sensitivity, air)
             command = out.command
             reference[k], gains[k] = out.reference, out.gains
             events.extend((float(t[k]), name) for name in out.events)
