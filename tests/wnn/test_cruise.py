@@ -4,7 +4,7 @@ import pytest
 from tailsitter_sim.simulator import Simulator
 from tailsitter_sim.trim import trim_level
 
-from tailsitter_wnn_id.evaluation import PAPER_TABLE7_FIGURE8
+from tailsitter_wnn_id.evaluation import PAPER_TABLE7_FIGURE8, plant_one_step_jacobian, sensitivity_agreement
 from tailsitter_wnn_id.identify import DEFAULT_CONFIG, IdentificationRun, fly_identification, load_run, main
 
 U, Q, DELTA_E, DELTA_T = 3, 7, 1, 2  # indices in y12 and delta
@@ -21,17 +21,8 @@ def _plant_one_step_jacobian(run):
     """d y(k+1) / d delta(k) of the simulator at cruise trim, central differences."""
     sim = Simulator(run.vehicle)
     trim = trim_level(sim.plant, run.airspeed_mps, pd=-run.altitude_m)
-    jac = np.empty((12, 4))
-    for q in range(4):
-        ends = []
-        for sign in (1.0, -1.0):
-            sim.reset(trim.x13, trim.delta)
-            command = trim.delta.copy()
-            command[q] += sign * 1e-3
-            sim.step(command)
-            ends.append(sim.state12())
-        jac[:, q] = (ends[0] - ends[1]) / 2e-3
-    return jac
+    sim.reset(trim.x13, trim.delta)
+    return plant_one_step_jacobian(sim, trim.delta)
 
 
 @pytest.mark.parametrize("name", ["rls", "wnn_sp", pytest.param("wnn", marks=pytest.mark.xfail(
@@ -86,3 +77,9 @@ def test_wnn_rate_must_match_the_simulator_rate():
         IdentificationRun.model_validate({"sim": {"rate_hz": 50.0}, "identifiers": {"wnn": {}}})
     run = IdentificationRun.model_validate({"sim": {"rate_hz": 50.0}, "identifiers": {"wnn": {"dt_s": 0.02}}})
     assert run.identifiers["wnn"].dt_s == 0.02
+
+
+def test_sensitivity_agreement_counts_signs_and_ratios():
+    plant = np.array([1.0, -2.0, 0.5, 0.0])
+    agreement = sensitivity_agreement([0.1, 0.2, 0.05, 9.0], plant)
+    assert agreement == {"sign_match": pytest.approx(2 / 3), "ratio_median": pytest.approx(0.1), "samples": 3}

@@ -6,6 +6,8 @@ phase (``metrics.json`` key ``identification_rms``) both use.
 """
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 from tailsitter_sim.frames import STATE_NAMES
 
@@ -41,6 +43,42 @@ def rms_after_warmup(t, y, y_hat, warmup_s: float) -> dict[str, float]:
     error[:, ANGLES] = wrap_to_pi(error[:, ANGLES])
     rms = np.sqrt(np.mean(error**2, axis=0))
     return {name: float(value) for name, value in zip(STATE_NAMES, rms)}
+
+
+def plant_one_step_jacobian(sim, command, eps: float = 1e-3) -> np.ndarray:
+    """d y(k+1) / d u(k) (12, 4) of a tailsitter_sim Simulator from its current state: central
+    differences of one ``step`` of copies with ``command`` +- eps on each input (units of
+    d y_hat / d u_prev; ``sim`` itself is not advanced). Angle differences are wrapped."""
+    jac = np.empty((len(STATE_NAMES), 4))
+    for q in range(4):
+        ends = []
+        for sign in (1.0, -1.0):
+            twin = copy.deepcopy(sim)
+            shifted = np.array(command, dtype=float)
+            shifted[q] += sign * eps
+            twin.step(shifted)
+            ends.append(twin.state12())
+        step = ends[0] - ends[1]
+        step[ANGLES] = wrap_to_pi(step[ANGLES])
+        jac[:, q] = step / (2.0 * eps)
+    return jac
+
+
+def sensitivity_agreement(identified, plant, min_plant: float = 1e-6) -> dict[str, float]:
+    """Agreement of an identifier's sensitivity entries with the plant's, over K samples.
+
+    identified, plant: (K,) one entry d y_i / d u_q per sample. Samples where |plant| <
+    min_plant (the input has no one-step effect, e.g. at a limit) are left out. Returns
+    ``sign_match`` (fraction of samples with the plant's sign), ``ratio_median`` (median of
+    |identified| / |plant|) and ``samples``.
+    """
+    identified, plant = np.asarray(identified, float), np.asarray(plant, float)
+    keep = np.abs(plant) >= min_plant
+    if not keep.any():
+        return {"sign_match": float("nan"), "ratio_median": float("nan"), "samples": 0}
+    s, j = identified[keep], plant[keep]
+    return {"sign_match": float(np.mean(np.sign(s) == np.sign(j))),
+            "ratio_median": float(np.median(np.abs(s) / np.abs(j))), "samples": int(keep.sum())}
 
 
 class IdentificationLog:

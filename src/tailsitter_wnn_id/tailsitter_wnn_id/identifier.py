@@ -23,12 +23,19 @@ from tailsitter_sim.frames import as_vector
 
 from .config import N_INPUTS, N_OUTPUTS, GuardConfig, ScalingConfig
 
-ANGLES = np.array([9, 10, 11])  # phi theta psi in y12
+ANGLES = [9, 10, 11]  # phi theta psi in y12
+_ANGLES = slice(9, 12)
 
 
 def wrap_to_pi(angle):
     """Angle(s) in rad wrapped to (-pi, pi]."""
     return np.pi - np.mod(np.pi - np.asarray(angle, dtype=float), 2.0 * np.pi)
+
+
+def _wrap_in_place(angles: np.ndarray) -> None:
+    """wrap_to_pi of a view, skipped by one dot product when every |angle| < pi (the hot path)."""
+    if not angles @ angles < math.pi**2:
+        angles[:] = wrap_to_pi(angles)
 
 
 @dataclass(frozen=True)
@@ -61,6 +68,7 @@ class OnlineIdentifier(ABC):
         """``increments``: (12,) bool, outputs identified through their per-step change, in
         units of ``increment_scale`` (the output's unit per update)."""
         self._increments = np.zeros(N_OUTPUTS, bool) if increments is None else np.asarray(increments, bool)
+        self._any_increments = bool(self._increments.any())
         self._y_scale = np.where(self._increments, increment_scale, np.asarray(scaling.output_scale, dtype=float))
         self._u_scale = np.asarray(scaling.input_scale, dtype=float)
         self._sensitivity_scale = self._y_scale[:, None] / self._u_scale[None, :]
@@ -108,11 +116,13 @@ class OnlineIdentifier(ABC):
             self._u0, self._y0, self._y_prev = u.copy(), y.copy(), y.copy()
             self._dy0 = np.zeros(N_OUTPUTS)
             self._start((u - self._u0) / self._u_scale, np.zeros(N_OUTPUTS))
-        y = y.copy()
-        y[ANGLES] = self._y_prev[ANGLES] + wrap_to_pi(y[ANGLES] - self._y_prev[ANGLES])  # continuous angles
+        turn = y[_ANGLES] - self._y_prev[_ANGLES]
+        if not turn @ turn < math.pi**2:  # continuous angles: a jump by ~2 pi continues the angle
+            y = y.copy()
+            y[_ANGLES] = self._y_prev[_ANGLES] + wrap_to_pi(turn)
         if self.updates == 1:  # second sample: the operating point of the increments, y(1) - y(0)
             self._dy0 = np.where(self._increments, y - self._y_prev, 0.0)
-        origin = np.where(self._increments, self._y_prev + self._dy0, self._y0)
+        origin = np.where(self._increments, self._y_prev + self._dy0, self._y0) if self._any_increments else self._y0
         u_n = (u - self._u0) / self._u_scale
         y_n = (y - origin) / self._y_scale
         y_hat_n, sens_n = self._predict(u_n)
@@ -135,11 +145,11 @@ class OnlineIdentifier(ABC):
                 self._trip(np.arange(N_OUTPUTS) if (owners < 0).any() else np.unique(owners))
         elif self.updates % self._guard.snapshot_interval == 0:
             self._good_theta[:] = self.theta
-        self._y_prev = y
+        self._y_prev = y.copy()  # the caller may reuse its buffer
         y_hat = origin + self._y_scale * y_hat_n
         error = y - y_hat
-        y_hat[ANGLES] = wrap_to_pi(y_hat[ANGLES])
-        error[ANGLES] = wrap_to_pi(error[ANGLES])
+        _wrap_in_place(y_hat[_ANGLES])
+        _wrap_in_place(error[_ANGLES])
         return IdentifierOutput(y_hat, error, sens_n * self._sensitivity_scale)
 
     # ----- guard and screening ------------------------------------------------------------
