@@ -72,10 +72,26 @@ def test_cruise_stall_limiter_caps_the_pitch_reference():
 
     cfg = load_phase("cruise").controller.guidance
     guidance = CruiseHoldGuidance(cfg)
-    guidance.reference(0.0, (0.0, 0.0, -10.0), (7.0, 0.0, 0.0), tuple(quaternion_from_euler(0, 0, 0)))
-    theta, alpha = 0.1, 0.3  # nose 0.1 rad up, but flying at alpha 0.3 rad (sinking fast)
+    Va = cfg.airspeed_mps
+    guidance.reference(0.0, (0.0, 0.0, -10.0), (Va, 0.0, 0.0), tuple(quaternion_from_euler(0, 0, 0)), Va, 0.0)
+    # nose 0.1 rad up and level over ground, but the vane reads alpha 0.3 rad (an updraft):
+    # the limiter uses the air data, not the ground velocity (whose alpha is 0.1)
+    theta, alpha = 0.1, 0.3
     e = tuple(quaternion_from_euler(0.0, theta, 0.0))
-    v_ned = rotate(e, (7.0 * math.cos(alpha), 0.0, 7.0 * math.sin(alpha)))
-    ref = guidance.reference(0.01, (0.0, 0.0, -9.0), v_ned, e)  # 1 m low: the altitude loop wants nose up
+    ref = guidance.reference(0.01, (0.0, 0.0, -9.0), (Va, 0.0, 0.0), e, Va, alpha)  # 1 m low: nose up wanted
     theta_ref = euler_from_quaternion(ref.e)[1]
     assert theta_ref == pytest.approx(theta + cfg.max_alpha_rad - alpha)
+
+
+def test_cruise_airspeed_deficit_lowers_the_pitch_reference():
+    from tailsitter_awpid.guidance import CruiseHoldGuidance
+    from tailsitter_bringup.config import load_phase
+
+    cfg = load_phase("cruise").controller.guidance
+    level = tuple(quaternion_from_euler(0, 0, 0))
+    pitch = []
+    for Va in (cfg.airspeed_mps, cfg.airspeed_mps - 0.5):
+        guidance = CruiseHoldGuidance(cfg)
+        ref = guidance.reference(0.0, (0.0, 0.0, -10.0), (cfg.airspeed_mps, 0.0, 0.0), level, Va, 0.0)
+        pitch.append(euler_from_quaternion(ref.e)[1])
+    assert pitch[1] - pitch[0] == pytest.approx(-0.5 * cfg.kp_Va)

@@ -55,8 +55,8 @@ def test_phase_succeeds_nominal(phase):
 # Known misses, kept failing in the verdict (README, Flight results; docs/control.md, Limits).
 # strict: the day they pass, these tests fail until the marks are removed.
 MISSES = {
-    "cruise": "rms_airspeed_error 0.90 m/s > 0.2 (x13 has no air data, the controller holds ground speed), "
-              "rms_altitude_error 0.69 m > 0.5",
+    "cruise": "rms_airspeed_error 0.224 m/s > 0.2: the Dryden u-gust's content above 1 Hz "
+              "(about 0.13 m/s RMS) is beyond the throttle loop",
     "landing": "horizontal_drift 1.24 m > 1 m: one gust excursion at 39 s in the tail-first descent",
 }
 

@@ -143,9 +143,9 @@ class LandingGuidance(StrictModel):
 class CruiseGuidance(StrictModel):
     """Straight and level: hold airspeed, the start altitude and heading.
 
-    Outer loops: theta_ref = theta_trim + kp_h (h_ref - h) - kd_h hdot (limited), and never
-    more than theta + (max_alpha_rad - alpha) with alpha = atan2(w, u) of the measured body
-    velocity (a stall limiter); phi_ref = kp_psi * wrap(psi_ref - psi) (limited).
+    Outer loops: theta_ref = theta_trim + kp_h (h_ref - h) - kd_h hdot - kp_Va (Va_ref - Va)
+    (the offset limited), and never more than theta + (max_alpha_rad - alpha) with alpha the
+    measured angle of attack (a stall limiter); phi_ref = kp_psi * wrap(psi_ref - psi) (limited).
     """
 
     kind: Literal["cruise"]
@@ -153,6 +153,7 @@ class CruiseGuidance(StrictModel):
     theta_trim_rad: float
     kp_h: float = Field(ge=0, description="rad/m")
     kd_h: float = Field(ge=0, description="rad s/m")
+    kp_Va: float = Field(ge=0, description="rad of nose-down per m/s of airspeed deficit")
     max_pitch_offset_rad: float = Field(gt=0)
     max_alpha_rad: float = Field(gt=0, description="stall limiter on the pitch reference")
     kp_psi: float = Field(ge=0, description="rad/rad")
@@ -169,6 +170,9 @@ class ControllerConfig(StrictModel):
 
     dt_s: float = Field(gt=0, description="controller period (s), the sim step")
     gravity_mps2: float = Field(9.81, gt=0)
+    airspeed_filter_s: float = Field(
+        gt=0, description="s, time constant of the wind-along-path low-pass of the airspeed filter (airspeed.py)"
+    )
     sensitivity_clip: float = Field(
         gt=0, description="|d(y_hat)/d(u)| is clipped to this before it drives adaptation"
     )

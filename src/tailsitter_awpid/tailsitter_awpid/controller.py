@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .airspeed import ComplementaryAirspeed
 from .attitude import attitude_error, rotate, rotate_inverse
 from .config import CHANNELS, ERROR_NAMES, Y12_NAMES, ControllerConfig, CruiseGuidance
 from .guidance import CruiseHoldGuidance, HoverGuidance
@@ -67,6 +68,7 @@ class Controller:
             self.guidance = CruiseHoldGuidance(g)
         else:
             self.guidance = HoverGuidance(g, config.gravity_mps2, config.dt_s)
+        self.airspeed = ComplementaryAirspeed(config.airspeed_filter_s, config.dt_s)
         self._motor_cut = False
 
     def channel_sensitivity(self, sensitivity: np.ndarray) -> np.ndarray:
@@ -80,13 +82,14 @@ class Controller:
         ``air_data`` = [Va alpha beta] (m/s, rad, rad; ``Simulator.measured_air_data()``)."""
         if np.shape(air_data) != (3,):
             raise ValueError(f"air_data must be [Va alpha beta] of shape (3,), got shape {np.shape(air_data)}")
-        Va = float(air_data[0])
         pn, pe, pd, u, v, w, e0, e1, e2, e3, p, q, r = x13.tolist()
+        Va = self.airspeed.update(float(air_data[0]), math.sqrt(u * u + v * v + w * w))
+        alpha = float(air_data[1])
         n = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3)
         e = (e0 / n, e1 / n, e2 / n, e3 / n)
         p_ned = (pn, pe, pd)
         v_ned = rotate(e, (u, v, w))
-        ref = self.guidance.reference(t, p_ned, v_ned, e)
+        ref = self.guidance.reference(t, p_ned, v_ned, e, Va, alpha)
         v_ref = rotate_inverse(e, ref.v_ned)
         att = attitude_error(e, ref.e)
         signals = np.array((
@@ -94,7 +97,7 @@ class Controller:
             v_ref[0] - u, v_ref[1] - v, v_ref[2] - w,
             -p, -q, -r,  # the rate reference is zero
             att[0], att[1], att[2],
-            ref.Va - Va, ref.h + pd,  # airspeed hold on the measured Va
+            ref.Va - Va, ref.h + pd,  # airspeed hold on the filtered measured Va
         ))
         errors = self.weights @ signals
         events: tuple[str, ...] = ()

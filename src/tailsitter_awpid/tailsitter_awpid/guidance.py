@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 from tailsitter_sim.frames import quaternion_from_euler
 
-from .attitude import Quat, Vec3, multiply, pitch_of, rotate_inverse, tilt_from_up, wrap_angle, yaw_of
+from .attitude import Quat, Vec3, multiply, pitch_of, tilt_from_up, wrap_angle, yaw_of
 from .config import CruiseGuidance, HoverOuterLoop, LandingGuidance, TakeoffGuidance
 
 
@@ -98,8 +98,11 @@ class HoverGuidance:
         blend = min(1.0, max(0.0, h_ref / cfg.flare_altitude_m))
         return -(cfg.touchdown_rate_mps + blend * (cfg.descent_rate_mps - cfg.touchdown_rate_mps))
 
-    def reference(self, t: float, p_ned: Vec3, v_ned: Vec3, e: Quat) -> Reference:
-        """Reference at time ``t`` (s) from the measured NED position/velocity; one call per step."""
+    def reference(self, t: float, p_ned: Vec3, v_ned: Vec3, e: Quat, Va: float, alpha: float) -> Reference:
+        """Reference at time ``t`` (s) from the measured NED position/velocity; one call per step.
+
+        The air data ``Va`` (m/s) and ``alpha`` (rad) are not used in hover: near zero
+        airspeed the vanes read noise."""
         cfg = self.cfg
         h = -p_ned[2]
         if self.profile is None:
@@ -123,19 +126,20 @@ class CruiseHoldGuidance:
         self.cfg = cfg
         self.start: tuple[float, Vec3, float, float] | None = None  # t0, p0, h0, psi0
 
-    def reference(self, t: float, p_ned: Vec3, v_ned: Vec3, e: Quat) -> Reference:
-        """Reference at time ``t`` (s) from the measured NED position/velocity and attitude."""
+    def reference(self, t: float, p_ned: Vec3, v_ned: Vec3, e: Quat, Va: float, alpha: float) -> Reference:
+        """Reference at time ``t`` (s) from the measured NED position/velocity, attitude, the
+        (filtered) airspeed ``Va`` (m/s) and the vane's angle of attack ``alpha`` (rad), both
+        relative to the air, gusts included."""
         cfg = self.cfg
         psi = yaw_of(e)
         if self.start is None:
             self.start = (t, p_ned, -p_ned[2], psi)
         t0, p0, h_ref, psi_ref = self.start
         h, hdot = -p_ned[2], -v_ned[2]
-        pitch_offset = cfg.kp_h * (h_ref - h) - cfg.kd_h * hdot
+        # altitude and speed share the pitch (a speed deficit lowers the nose: energy balance)
+        pitch_offset = cfg.kp_h * (h_ref - h) - cfg.kd_h * hdot - cfg.kp_Va * (cfg.airspeed_mps - Va)
         pitch_offset = min(cfg.max_pitch_offset_rad, max(-cfg.max_pitch_offset_rad, pitch_offset))
         theta_ref = cfg.theta_trim_rad + pitch_offset
-        v_body = rotate_inverse(e, v_ned)
-        alpha = math.atan2(v_body[2], v_body[0])  # over ground: x13 has no air data
         theta_ref = min(theta_ref, pitch_of(e) + cfg.max_alpha_rad - alpha)  # stall limiter
         phi_ref = min(cfg.max_bank_rad, max(-cfg.max_bank_rad, cfg.kp_psi * wrap_angle(psi_ref - psi)))
         e_ref = tuple(quaternion_from_euler(phi_ref, theta_ref, psi_ref).tolist())

@@ -30,15 +30,17 @@ identifiers:
     wnn: {}
 controller:
   dt_s: 0.01
+  airspeed_filter_s: 0.05   # s, wind-along-path low-pass of the pitot airspeed (docs/control.md)
   sensitivity_clip: 10.0
   guidance:
     kind: cruise
     airspeed_mps: 7.2
     theta_trim_rad: 0.02419   # level trim alpha at 7.2 m/s (tailsitter_sim.trim_level): 1.386 deg
-    kp_h: 0.15                # rad/m
-    kd_h: 0.25                # rad s/m
-    max_pitch_offset_rad: 0.12  # keeps alpha clear of the stall (alpha0 = 0.2 rad) in gusts
-    max_alpha_rad: 0.14       # stall limiter: pitch reference keeps alpha below 8 deg (stall 11.5)
+    kp_h: 0.3                 # rad/m
+    kd_h: 0.15                # rad s/m
+    kp_Va: 0.1                # rad of nose-down per m/s of airspeed deficit (energy balance)
+    max_pitch_offset_rad: 0.3   # a 1 m/s downdraft needs 0.14 rad; the stall limiter guards alpha
+    max_alpha_rad: 0.12       # stall limiter on the vane's alpha: below 7 deg (stall 11.5)
     kp_psi: 0.5               # rad of bank per rad of heading error
     max_bank_rad: 0.3
   channels:
@@ -52,20 +54,20 @@ controller:
       sensitivity_output: p
       sensitivity_sign: 1
     delta_e:               # u2: pitch (reference from the altitude loop); stiffer than roll for gusts
-      error: {theta: 1.0, q: 0.12}
-      gains: {kp: -1.5, ki: -0.015, kd: 0.0}
+      error: {theta: 1.0, q: 0.1}
+      gains: {kp: -2.5, ki: -0.025, kd: 0.0}
       learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
-      gain_min: {kp: -2.25, ki: -0.0225, kd: -0.05}
-      gain_max: {kp: -0.75, ki: -0.0075, kd: 0.0}
+      gain_min: {kp: -3.75, ki: -0.0375, kd: -0.05}
+      gain_max: {kp: -1.25, ki: -0.0125, kd: 0.0}
       limits: [-0.4, 0.4]
       sensitivity_output: q
       sensitivity_sign: 1
-    delta_t:               # u3: speed and altitude (total energy: a sink adds thrust, not only pitch)
-      error: {Va: 1.0, h: 1.0}
-      gains: {kp: 0.2, ki: 0.001, kd: 0.0}
+    delta_t:               # u3: airspeed, plus some altitude (total energy: a sink adds thrust, not only pitch)
+      error: {Va: 1.0, h: 0.4}
+      gains: {kp: 1.0, ki: 0.02, kd: 0.0}
       learning_rates: {kp: 0.1, ki: 0.001, kd: 0.001}
-      gain_min: {kp: 0.1, ki: 0.0005, kd: 0.0}
-      gain_max: {kp: 0.3, ki: 0.002, kd: 0.05}
+      gain_min: {kp: 0.5, ki: 0.01, kd: 0.0}
+      gain_max: {kp: 1.5, ki: 0.03, kd: 0.05}
       limits: [0.0, 1.0]
       sensitivity_output: u
       sensitivity_sign: 1

@@ -30,6 +30,7 @@ identifiers:
     wnn: {}
 controller:
   dt_s: 0.01
+  airspeed_filter_s: 0.5    # s, wind-along-path low-pass of the airspeed (docs/control.md)
   sensitivity_clip: 10.0
   guidance:
     kind: landing
