@@ -3,9 +3,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from bagfactory import Recorded, msg, odometry, qos, write_bag
+from bagfactory import Recorded, msg, odometry, qos, write_bag, write_run
 
-from tailsitter_bringup.bagread import BagError, flight_record, read_run
+from tailsitter_bringup.bagread import BagError, flight_record, lost_messages, read_run
+from tailsitter_bringup.orchestrator import GraphError, recorded_flight
+from tailsitter_sim.topics import ACTUATORS
 from tailsitter_sim.frames import INPUT_NAMES, X13_NAMES, x13_from_state12
 
 
@@ -64,3 +66,15 @@ def test_state_without_commands_has_no_flight_record(tmp_path):
 def test_missing_run_dir_is_named(tmp_path):
     with pytest.raises(BagError, match="no such run folder"):
         read_run(tmp_path / "nothing_here", progress=False)
+
+
+def test_a_complete_recording_lost_nothing(synthetic_run):
+    assert lost_messages(read_run(synthetic_run.path, progress=False)) == {}
+
+
+def test_lost_commands_fail_the_graph_run_loudly(tmp_path):
+    """The recorder lost 10 commands mid-run: no silently shorter FlightRecord for metrics."""
+    lossy = write_run(tmp_path / "lossy", lost_commands=range(50, 60))
+    assert lost_messages(read_run(lossy.path, progress=False)) == {ACTUATORS: 10}
+    with pytest.raises(GraphError, match=f"lost steps.*{ACTUATORS} lacks 10"):
+        recorded_flight(lossy.path, "wnn")

@@ -1,5 +1,6 @@
 """A full cruise through bringup: exit 0, a bag both readers open, one message per step on
-every step topic, and states, commands and metrics equal to the in-process run, bit for bit."""
+every step topic, and states, commands and metrics (computed from the recording alone) equal
+to the in-process run, bit for bit."""
 import json
 
 import numpy as np
@@ -17,7 +18,8 @@ from tailsitter_sim import topics
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 STEP_TOPICS = (topics.CLOCK, topics.STATE, topics.STATE_MEASURED, topics.EULER, topics.IMU,
-               topics.ACTUATORS, topics.WNN_ESTIMATE, topics.WNN_SENSITIVITY, topics.WNN_ERROR,
+               topics.AIR_DATA, topics.AIR_DATA_MEASURED, topics.ACTUATORS, topics.WNN_ESTIMATE,
+               topics.WNN_SENSITIVITY, topics.WNN_ERROR, topics.identifier_estimate("wnn"),
                topics.REFERENCE, topics.AWPID_GAINS)
 RUN_ONLY_KEYS = ("backend", "wall_time_s", "realtime", "domain_id", "late_commands",
                  "rejected_inputs")
@@ -52,10 +54,13 @@ def test_cruise_graph_equals_inprocess(tmp_path, bringup):
     graph_metrics = json.loads((run.out_dir / "metrics.json").read_text())
     inprocess_metrics = json.loads(write_metrics(reference.metrics, tmp_path).read_text())
     assert graph_metrics["backend"] == "ros" and graph_metrics["late_commands"] == 0
-    for key in RUN_ONLY_KEYS:
-        graph_metrics.pop(key, None)
-        inprocess_metrics.pop(key, None)
-    assert graph_metrics == inprocess_metrics
+    assert _run_independent(graph_metrics) == _run_independent(inprocess_metrics)
+
+
+def _run_independent(metrics: dict) -> dict:
+    """metrics.json without what differs by how the run was made (backend, wall time, ...)."""
+    assert metrics["identifier_counters"], "counters recorded"
+    return {k: v for k, v in metrics.items() if k not in RUN_ONLY_KEYS}
 
 
 def test_identification_graph_equals_inprocess(tmp_path, bringup):
@@ -68,5 +73,5 @@ def test_identification_graph_equals_inprocess(tmp_path, bringup):
     assert np.array_equal(recorded.actuators.values, reference.record.commands)
     assert recorded.reference is None and recorded.gains is None  # no controller, no reference
     graph_metrics = json.loads((run.out_dir / "metrics.json").read_text())
-    assert graph_metrics["identification_rms"] == json.loads(
-        write_metrics(reference.metrics, tmp_path).read_text())["identification_rms"]
+    inprocess_metrics = json.loads(write_metrics(reference.metrics, tmp_path).read_text())
+    assert _run_independent(graph_metrics) == _run_independent(inprocess_metrics)

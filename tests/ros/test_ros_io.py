@@ -133,3 +133,14 @@ def test_every_shipped_phase_section_survives_the_parameter_mapping(phase):
     for section in (s for s in sections if s is not None):
         rebuilt = type(section).model_validate(unflatten(flatten(section, "x"), "x"))
         assert rebuilt == section, type(section).__name__
+
+
+def test_every_identifier_kind_has_its_estimate_topic():
+    """topics.IDENTIFIER_NAMES (ROS-free, in tailsitter_sim) lists tailsitter_wnn_id's kinds."""
+    from tailsitter_wnn_id.factory import CONFIG_MODELS
+
+    assert set(topics.IDENTIFIER_NAMES) == set(CONFIG_MODELS)
+    assert all(topics.topic(topics.identifier_estimate(n)).publishers == (topics.WNN_ID,)
+               for n in CONFIG_MODELS)
+    with pytest.raises(KeyError, match="no estimate topic"):
+        topics.identifier_estimate("kalman")

@@ -1,15 +1,19 @@
-"""The ``awpid`` node: adaptive wavelet PID from ``state/measured`` and ``wnn/sensitivity``.
+"""The ``awpid`` node: adaptive wavelet PID from ``state/measured``, ``air_data/measured``
+and ``wnn/sensitivity``.
 
 ``ros2 run tailsitter_awpid awpid --ros-args --params-file awpid.yaml``
 
-For measured state k and the identifier's sensitivity for k it calls
-``controller.step(t_k, x13_meas, sensitivity)`` and publishes ``actuators`` (u(k), stamped
-with state k's stamp, which is what the sim waits for), ``reference`` and ``awpid/gains``.
+For measured state k, the measured air data stamped like it and the identifier's sensitivity
+for k it calls ``controller.step(t_k, x13_meas, sensitivity, air_data)`` and publishes
+``actuators`` (u(k), stamped with state k's stamp, which is what the sim waits for),
+``reference`` and ``awpid/gains``; controller events go to ``events`` with
+``origin: controller`` and the step k.
 
-``Float64MultiArray`` has no header, so states and sensitivities are paired first-in
-first-out. That is exact in lockstep, where the sim publishes state k+1 only after u(k), so
-at most one state and one sensitivity are ever in flight; in real time a dropped message
-would shift the pairing, which the reliable QoS of the table prevents.
+Air data is paired with its state by stamp (the sim publishes it just before the state; either
+may arrive first). ``Float64MultiArray`` has no header, so states and sensitivities are paired
+first-in first-out. That is exact in lockstep, where the sim publishes state k+1 only after
+u(k), so at most one state and one sensitivity are ever in flight; in real time a dropped
+message would shift the pairing, which the reliable QoS of the table prevents.
 """
 from __future__ import annotations
 
@@ -25,15 +29,14 @@ import numpy as np
 from tailsitter_sim import ros_io, topics
 
 
-CONTROLLER_ORIGIN = "controller"  # marks the events of Controller.step (vs. node life cycle)
-
-
 class ControllerCore(Protocol):
+    rate_hz: float  # the sim's step rate
+
     def time_of(self, stamp_ns: int) -> float:
         """The controller time t_k (s) of a state stamp, exactly as the in-process runner."""
 
-    def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray):
-        """-> object with ``command`` (4,), ``reference`` (13,) and ``gains`` (4, 3) (both
+    def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray, air_data: np.ndarray):
+        """``air_data``: measured [Va alpha beta]; -> object with ``command`` (4,), ``reference`` (13,) and ``gains`` (4, 3) (both
         None in open loop), ``events`` (names)."""
 
     def warm_up(self) -> None:
@@ -81,11 +84,11 @@ class PhaseCommandCore:
     def warm_up(self) -> None:
         if self.controller is not None:
             level = np.array([0.0] * 6 + [1.0, 0.0, 0.0, 0.0] + [0.0] * 3)  # at rest, level
-            copy.deepcopy(self.controller).step(0.0, level, np.zeros((12, 4)))
+            copy.deepcopy(self.controller).step(0.0, level, np.zeros((12, 4)), np.zeros(3))
 
-    def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray):
+    def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray, air_data: np.ndarray):
         if self.controller is not None:
-            return self.controller.step(t, x13, sensitivity)
+            return self.controller.step(t, x13, sensitivity, air_data)
         return OpenLoopOutput(self._excitation_command(t, self.initial_command, self.excitation,
                                                        self.seed))
 
@@ -101,8 +104,10 @@ class AwpidNode(ros_io.GraphNode):
         self._msgs = (ros_io.JointState(), ros_io.multiarray(np.ones((4, 3)), ros_io.GAIN_AXES))
         self.subscription(topics.STATE_MEASURED, self._on_state, raw=True)
         self.subscription(topics.WNN_SENSITIVITY, self._on_sensitivity)
+        self.subscription(topics.AIR_DATA_MEASURED, self._on_air_data)
         self._states: collections.deque = collections.deque()
         self._sensitivities: collections.deque = collections.deque()
+        self._air_data: dict[int, np.ndarray] = {}  # stamp ns -> measured [Va alpha beta]
         self.start_ready_check()
 
     def _on_state(self, cdr: bytes) -> None:
@@ -113,19 +118,26 @@ class AwpidNode(ros_io.GraphNode):
         self._sensitivities.append(ros_io.array_from_multiarray(msg))
         self._drain()
 
+    def _on_air_data(self, msg) -> None:
+        stamp, air_data = ros_io.values_from_vector3_stamped(msg)
+        self._air_data[stamp] = air_data
+        self._drain()
+
     def _drain(self) -> None:
-        while self._states and self._sensitivities:
+        while self._states and self._sensitivities and self._states[0][0] in self._air_data:
             stamp, x13 = self._states.popleft()
             sensitivity = self._sensitivities.popleft()
+            air_data = self._air_data.pop(stamp)
             t = self.core.time_of(stamp)
-            out = self.core.step(t, x13, sensitivity)
+            out = self.core.step(t, x13, sensitivity, air_data)
             actuators_msg, gains_msg = self._msgs
             self._actuators.publish(ros_io.actuators_message(out.command, stamp, actuators_msg))
             if out.reference is not None:  # observers only: after the command
                 self._reference.publish(ros_io.odometry_cdr(out.reference, stamp))
                 self._gains.publish(ros_io.multiarray(out.gains, ros_io.GAIN_AXES, gains_msg))
             for name in out.events:
-                self.event(name, t, origin=CONTROLLER_ORIGIN)
+                self.event(name, t, origin=topics.CONTROLLER_ORIGIN,
+                           step=ros_io.step_of_stamp(stamp, self.core.rate_hz))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -37,12 +37,14 @@ from tqdm import tqdm
 from tailsitter_bringup.metrics import FlightRecord
 from tailsitter_sim.frames import INPUT_NAMES, STATE_NAMES, X13_NAMES, state12_from_x13
 from tailsitter_sim.topics import (
-    ACTUATORS, AWPID_GAINS, CLOCK, EULER, EVENTS, REFERENCE, STATE, STATE_MEASURED, WNN_ERROR,
-    WNN_ESTIMATE, WNN_SENSITIVITY,
+    ACTUATORS, AIR_DATA, AIR_DATA_MEASURED, AWPID_GAINS, CLOCK, EULER, EVENTS,
+    FLIGHT_EVENT_ORIGINS, IDENTIFIER_COUNTERS_EVENT, IDENTIFIER_NAMES, REFERENCE, SIM, STATE,
+    STATE_MEASURED, WNN_ERROR, WNN_ESTIMATE, WNN_SENSITIVITY, identifier_estimate,
 )
 
 NS_PER_S = 1_000_000_000
 GAIN_NAMES = ("kp", "ki", "kd")  # columns of awpid/gains (tailsitter_sim.ros_io.GAIN_AXES)
+AIR_DATA_NAMES = ("Va", "alpha", "beta")  # x, y, z of air_data and air_data/measured
 #: Errors the rosbags readers raise on a missing, unreadable or corrupt bag.
 _READ_ERRORS = (AnyReaderError, ReaderError, SerdeError, OSError, ValueError, KeyError, EOFError)
 
@@ -120,6 +122,15 @@ class Event:
     kind: str
     text: str
 
+    @property
+    def body(self) -> dict:
+        """The JSON object of the event (empty for a plain-text event)."""
+        try:
+            obj = json.loads(self.text)
+        except ValueError:
+            return {}
+        return obj if isinstance(obj, dict) else {}
+
 
 @dataclass(frozen=True)
 class RunData:
@@ -127,8 +138,10 @@ class RunData:
 
     ``state``, ``measured``, ``estimate``, ``reference``: x13 (columns ``X13_NAMES``);
     ``euler``: phi theta psi (rad); ``actuators``: delta_a delta_e delta_t delta_r (rad,
-    throttle 0..1); ``gains``, ``wnn_error``, ``sensitivity``: the Float64MultiArray data,
-    flattened row-major, labelled ``row.col`` from the layout.
+    throttle 0..1); ``air_data``, ``measured_air_data``: Va alpha beta (m/s, rad);
+    ``gains``, ``wnn_error``, ``sensitivity``: the Float64MultiArray data, flattened
+    row-major, labelled ``row.col`` from the layout; ``identifier_estimates``: per identifier
+    name, its exact y_hat(k) (12, paper state order) from ``identifiers/<name>/estimate``.
     """
 
     source: Path
@@ -142,6 +155,9 @@ class RunData:
     wnn_error: Series | None
     sensitivity: Series | None
     events: tuple[Event, ...]
+    air_data: Series | None = None
+    measured_air_data: Series | None = None
+    identifier_estimates: dict[str, Series] = field(default_factory=dict)
     message_counts: dict[str, int] = field(default_factory=dict)
 
     def y12(self, name: str) -> Series | None:
@@ -208,9 +224,14 @@ def _event(log_t: float, text: str) -> Event:
 
 _ODOMETRY = {STATE: "state", STATE_MEASURED: "measured", WNN_ESTIMATE: "estimate",
              REFERENCE: "reference"}
-_MULTIARRAY = {AWPID_GAINS: "gains", WNN_ERROR: "wnn_error", WNN_SENSITIVITY: "sensitivity"}
+_VECTOR3 = {EULER: ("euler", ("phi", "theta", "psi")), AIR_DATA: ("air_data", AIR_DATA_NAMES),
+            AIR_DATA_MEASURED: ("measured_air_data", AIR_DATA_NAMES)}
+_IDENTIFIER_ESTIMATES = {identifier_estimate(name): f"identifier.{name}" for name in IDENTIFIER_NAMES}
+_MULTIARRAY = {AWPID_GAINS: "gains", WNN_ERROR: "wnn_error", WNN_SENSITIVITY: "sensitivity",
+               **_IDENTIFIER_ESTIMATES}
 #: Unstamped arrays and the stamped message published with them, once per step, by the same node.
-_PARTNER = {"gains": "reference", "wnn_error": "estimate", "sensitivity": "estimate"}
+_PARTNER = {"gains": "reference", "wnn_error": "estimate", "sensitivity": "estimate",
+            **{field: "estimate" for field in _IDENTIFIER_ESTIMATES.values()}}
 
 
 class _Collector:
@@ -264,7 +285,7 @@ def read_run(run_dir: str | Path, progress: bool | None = None) -> RunData:
     clock_ns: list[int] = []
     with open_bag(path) as reader:
         wanted = [c for c in reader.connections
-                  if c.topic in (*_ODOMETRY, *_MULTIARRAY, EULER, ACTUATORS, EVENTS, CLOCK)]
+                  if c.topic in (*_ODOMETRY, *_MULTIARRAY, *_VECTOR3, ACTUATORS, EVENTS, CLOCK)]
         counts = {c.topic: c.msgcount for c in reader.connections}
         total = sum(c.msgcount for c in wanted)
         for c, t_log, raw in tqdm(iter_raw(reader, wanted, source=path), total=total,
@@ -276,9 +297,10 @@ def read_run(run_dir: str | Path, progress: bool | None = None) -> RunData:
             if c.topic in _ODOMETRY:
                 out.add(_ODOMETRY[c.topic], _stamp_ns(msg.header.stamp), _x13_from_odometry(msg),
                         X13_NAMES)
-            elif c.topic == EULER:
+            elif c.topic in _VECTOR3:
                 v = msg.vector
-                out.add("euler", _stamp_ns(msg.header.stamp), [v.x, v.y, v.z], ("phi", "theta", "psi"))
+                name, labels = _VECTOR3[c.topic]
+                out.add(name, _stamp_ns(msg.header.stamp), [v.x, v.y, v.z], labels)
             elif c.topic == ACTUATORS:
                 out.add("actuators", _stamp_ns(msg.header.stamp), list(msg.position), tuple(msg.name))
             elif c.topic == CLOCK:
@@ -302,7 +324,11 @@ def read_run(run_dir: str | Path, progress: bool | None = None) -> RunData:
         estimate=out.series("estimate"), reference=out.series("reference"),
         euler=out.series("euler"), actuators=out.series("actuators"), gains=out.series("gains"),
         wnn_error=out.series("wnn_error"), sensitivity=out.series("sensitivity"),
-        events=events, message_counts=counts,
+        events=events, air_data=out.series("air_data"),
+        measured_air_data=out.series("measured_air_data"),
+        identifier_estimates={name: out.series(f"identifier.{name}") for name in IDENTIFIER_NAMES
+                              if f"identifier.{name}" in out.t_ns},
+        message_counts=counts,
     )
 
 
@@ -320,26 +346,83 @@ def _columns(series: Series, names: Iterable[str]) -> Series:
     return Series(series.t_ns, series.values[:, [series.labels.index(n) for n in names]], tuple(names))
 
 
+def _step_series(run: RunData) -> dict[str, Series]:
+    """Every recorded per-step series a FlightRecord takes, by topic: each must hold every step."""
+    series = {STATE: run.state, STATE_MEASURED: run.measured, ACTUATORS: run.actuators,
+              AIR_DATA: run.air_data, REFERENCE: run.reference, AWPID_GAINS: run.gains,
+              WNN_ESTIMATE: run.estimate,
+              **{identifier_estimate(n): s for n, s in run.identifier_estimates.items()}}
+    return {topic: s for topic, s in series.items() if s is not None}
+
+
 def answered_stamps(run: RunData) -> np.ndarray:
-    """The state stamps (ns) that have a recorded command and, where those topics are
-    recorded, a measured state, a reference, gains and an estimate: the steps of the run.
+    """The state stamps (ns) that have a recorded command and every other per-step series
+    recorded (measured state, air data, reference, gains, estimates): the steps of the run.
     A state without them is a step the recording lost (or the last, unanswered state)."""
     if run.actuators is None:
         raise BagError(f"{run.source}: no {ACTUATORS} messages, so no step was answered")
-    series = (run.measured, run.actuators, run.reference, run.gains, run.wnn_y12())
-    return functools.reduce(np.intersect1d, [run.state.t_ns] + [s.t_ns for s in series if s is not None])
+    return functools.reduce(np.intersect1d, [s.t_ns for s in _step_series(run).values()])
+
+
+def phase_end(run: RunData) -> dict | None:
+    """The sim's ``phase_end`` event (with ``steps``, ``reason``), None if the run was cut."""
+    ends = [e.body for e in run.events if e.kind == "phase_end" and e.body.get("node") == SIM]
+    return ends[-1] if ends else None
+
+
+def lost_messages(run: RunData) -> dict[str, int]:
+    """Per per-step topic, how many of the run's steps it lacks (only topics that lack some).
+
+    The run's steps are the sim's: ``phase_end``'s ``steps`` when the phase ended, else (a run
+    that was cut, or a recording without the count) every state up to the last one answered. A complete recording
+    gives ``{}``; a recorder that fell behind and dropped messages does not.
+    """
+    if run.actuators is None or len(run.actuators.t_ns) == 0:
+        raise BagError(f"{run.source}: no {ACTUATORS} messages, so no step was answered")
+    series = _step_series(run)
+    stamps = functools.reduce(np.union1d, [s.t_ns for s in series.values()])
+    end = phase_end(run) or {}
+    steps = int(end.get("steps", np.searchsorted(stamps, run.actuators.t_ns.max(), side="right")))
+    stamps = stamps[:steps]
+    lost = {"(every topic)": steps - len(stamps)} if len(stamps) < steps else {}
+    for topic, s in series.items():
+        # unstamped arrays take their partner's stamps only when none is lost: count them too
+        missing = max(len(np.setdiff1d(stamps, s.t_ns)), len(stamps) - len(s.t_ns))
+        if missing > 0:
+            lost[topic] = missing
+    return lost
+
+
+def _flight_events(run: RunData) -> list[tuple[float, str]]:
+    """The flight's events (``origin`` identifier / controller / plant) in the in-process
+    runner's order: by step, within a step by origin, then as each node published them.
+    A recording from before events had an origin (and before ``air_data``) gives every event."""
+    if run.air_data is None:
+        return [(e.t, e.kind) for e in run.events]
+    flight = [(e.body["step"], FLIGHT_EVENT_ORIGINS.index(e.body["origin"]), i, e)
+              for i, e in enumerate(run.events) if e.body.get("origin") in FLIGHT_EVENT_ORIGINS]
+    return [(e.t, e.kind) for *_, e in sorted(flight, key=lambda item: item[:3])]
+
+
+def _identifier_counters(run: RunData) -> dict[str, dict[str, int]]:
+    """wnn_id's counters at the end of the phase ({} if the run was cut before)."""
+    reports = [e.body for e in run.events if e.kind == IDENTIFIER_COUNTERS_EVENT]
+    return reports[-1]["counters"] if reports else {}
 
 
 def flight_record(run: RunData, identifier: str = "wnn") -> FlightRecord:
-    """The ``metrics.FlightRecord`` of a recording, for ``metrics.compute_metrics``.
+    """The ``metrics.FlightRecord`` of a recording, for ``metrics.compute_metrics``: the one
+    way from a recording to metrics, for lockstep and real-time runs alike.
 
-    Steps are the state stamps answered by a command (and, where recorded, by a reference and
-    an estimate), in order. ``x_meas`` is ``state/measured`` (``state`` if not recorded);
-    ``estimates[identifier]`` is ``RunData.wnn_y12``; ``Va`` is |body velocity| of the true
-    state, the true airspeed only without wind (the bag has no wind).
+    Steps are the state stamps with every per-step series recorded (``answered_stamps``; check
+    ``lost_messages`` for steps the recording lost), in order. ``x_meas`` is
+    ``state/measured``; ``Va`` the true airspeed of ``air_data``; ``estimates`` every
+    identifier's exact y_hat from ``identifiers/<name>/estimate``; ``events`` the flight's
+    events; ``identifier_counters`` wnn_id's final ``identifier_counters`` event.
+    Recordings made before those topics existed (no ``air_data``): Va = |body velocity| (no
+    wind), the estimate ``RunData.wnn_y12`` under the name ``identifier``, every event.
     """
     measured = run.measured or run.state
-    estimate = run.wnn_y12()
     t_ns = answered_stamps(run)
     if len(t_ns) == 0:
         raise BagError(f"{run.source}: no state stamp has a command answering it")
@@ -348,14 +431,22 @@ def flight_record(run: RunData, identifier: str = "wnn") -> FlightRecord:
     if run.gains is not None:
         names = [f"{c}.{g}" for c in INPUT_NAMES for g in GAIN_NAMES]
         gains = _rows_at(_columns(run.gains, names), t_ns).reshape(-1, len(INPUT_NAMES), len(GAIN_NAMES))
+    if run.identifier_estimates:
+        estimates = {name: _rows_at(s, t_ns) for name, s in run.identifier_estimates.items()}
+    else:
+        legacy = run.wnn_y12()
+        estimates = {} if legacy is None else {identifier: _rows_at(legacy, t_ns)}
+    Va = (_rows_at(run.air_data, t_ns)[:, 0] if run.air_data is not None
+          else np.linalg.norm(x_true[:, 3:6], axis=1))
     return FlightRecord(
         t=t_ns / NS_PER_S,
         x_true=x_true,
         x_meas=_rows_at(measured, t_ns),
         commands=_rows_at(_columns(run.actuators, INPUT_NAMES), t_ns),
-        Va=np.linalg.norm(x_true[:, 3:6], axis=1),
+        Va=Va,
         reference=None if run.reference is None else _rows_at(run.reference, t_ns),
         gains=gains,
-        estimates={} if estimate is None else {identifier: _rows_at(estimate, t_ns)},
-        events=[(e.t, e.kind) for e in run.events],
+        estimates=estimates,
+        events=_flight_events(run),
+        identifier_counters=_identifier_counters(run),
     )

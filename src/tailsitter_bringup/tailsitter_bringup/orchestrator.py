@@ -11,7 +11,8 @@
 4. watches them: progress line (sim time, real-time factor); a node that exits early
    stops the graph (SIGINT -> SIGTERM -> SIGKILL by PID) and fails the run naming it with
    its last output; Ctrl-C stops everything the same way and still leaves a valid bag;
-5. computes ``metrics.json`` from the recording (see :func:`flight_record_from_bag`).
+5. computes ``metrics.json`` from the recording alone (see :func:`recorded_flight`); a
+   recording that lost steps fails the run (exit 1) naming the topics.
 
 Exit codes of :class:`GraphResult`: 0 phase succeeded, 1 flight failed or a node failed,
 2 configuration error, 130 interrupted (Ctrl-C / SIGINT / SIGTERM).
@@ -28,15 +29,11 @@ from pathlib import Path
 
 import numpy as np
 
-from tailsitter_awpid.node import CONTROLLER_ORIGIN
 from tailsitter_sim import Simulator, topics
-from tailsitter_sim.frames import state12_from_x13
-from tailsitter_sim.ros_io import stamp_of_step
 from tailsitter_sim.ros_params import flatten, params_file_text
-from tailsitter_wnn_id.factory import make_identifier
 
 from .bag import METADATA_FILE
-from .bagread import flight_record, read_run
+from .bagread import BagError, flight_record, lost_messages, read_run
 from .config import PhaseConfig
 from .domain import graph_environment, reserve_domain
 from .metrics import FlightRecord, compute_metrics, write_metrics
@@ -86,7 +83,7 @@ def node_parameters(cfg: PhaseConfig, *, seed: int, realtime: bool, out_dir: Pat
            "initial_x13": [float(v) for v in cfg.initial_state.x13()],
            "steps": int(round(cfg.duration_s * cfg.sim.rate_hz)),
            "lockstep_timeout_s": lockstep_timeout_s, "realtime_priority": realtime_priority}
-    wnn = {**common, **flatten(cfg.identifiers, "identifiers")}
+    wnn = {**common, "rate_hz": cfg.sim.rate_hz, **flatten(cfg.identifiers, "identifiers")}
     command_section = (flatten(cfg.controller, "controller") if cfg.controller is not None
                        else flatten(cfg.excitation, "excitation"))
     awpid = {**common, "rate_hz": cfg.sim.rate_hz, **command_section}
@@ -185,8 +182,7 @@ def run_graph(cfg: PhaseConfig, *, out_dir: str | Path, seed: int = 0, realtime:
     result = GraphResult(code, out_dir, error=error, sim_summary=progress.summary)
     if code == EXIT_OK or (code == EXIT_INTERRUPTED and (out_dir / METADATA_FILE).exists()):
         try:
-            record = (realtime_flight_record(out_dir, cfg.identifiers.drive) if realtime
-                      else flight_record_from_bag(out_dir, cfg, seed))
+            record = recorded_flight(out_dir, cfg.identifiers.drive)
         except GraphError as exc:
             result.exit_code, result.error = EXIT_FAILED, str(exc)
             return result
@@ -229,104 +225,19 @@ def _watch(processes: dict[str, NodeProcess], progress: _Progress,
         time.sleep(POLL_S)
 
 
-def flight_record_from_bag(run_dir: Path, cfg: PhaseConfig, seed: int) -> FlightRecord:
-    """The run's ``FlightRecord``, from the bag, verified against a replay of the plant.
-
-    States, measured states, commands, references and gains are the recorded float64 values
-    (exact). What is not on the wire is recovered by replaying the deterministic cores with
-    the recorded commands: the true airspeed (wind and seeded gusts), the sim's events and
-    every identifier's y_hat. The replay must reproduce each recorded state and the driving
-    identifier's recorded error bit for bit, else GraphError names the first step that
-    differs; so the metrics are those of the in-process runner when the graph ran the same
-    computation.
-    """
+def recorded_flight(run_dir: Path, drive: str) -> FlightRecord:
+    """The run's ``FlightRecord`` from its recording alone (``bagread.flight_record``), for
+    lockstep and real time alike; GraphError naming the topics if the recording lost steps
+    (a silently shorter record would give metrics of part of the flight)."""
     try:
         run = read_run(run_dir, progress=False)
-    except Exception as exc:  # noqa: BLE001 (BagError and rosbags errors alike)
+        lost = lost_messages(run)
+        if not lost:
+            return flight_record(run, identifier=drive)
+    except BagError as exc:
         raise GraphError(f"{run_dir}: the recording cannot be read: {exc}") from None
-    rate = cfg.sim.rate_hz
-    commands: dict[int, np.ndarray] = {}
-    if run.actuators is not None:
-        for stamp, row in zip(run.actuators.t_ns, run.actuators.values):
-            if np.all(np.isfinite(row)):
-                commands.setdefault(int(stamp), row)
-    controller_events: dict[int, list[str]] = {}
-    for ev in run.events:
-        body = json.loads(ev.text)
-        if body.get("node") == topics.AWPID and body.get("origin") == CONTROLLER_ORIGIN:
-            controller_events.setdefault(round(ev.t * rate), []).append(ev.kind)
-    measured = run.measured or run.state
-    error_rows = None if run.wnn_error is None else run.wnn_error.values
-
-    sim = Simulator(cfg.vehicle, cfg.sim, seed)
-    u_prev = initial_command(cfg, sim)
-    sim.reset(cfg.initial_state.x13(), u_prev)
-    identifiers = {n: make_identifier(n, c, seed) for n, c in cfg.identifiers.run.items()}
-    diverged: set[str] = set()  # identifiers whose guard has tripped (runner.fly's events)
-    n = 0
-    t, Va, events = [], [], []
-    estimates = {name: [] for name in identifiers}
-    for k, stamp in enumerate(run.state.t_ns):
-        if int(stamp) != stamp_of_step(k, rate) or int(stamp) not in commands:
-            break  # the run ended before this state was answered
-        _check(k, "state", sim.x13, run.state.values[k])
-        _check(k, "state/measured", sim.measured_x13(), measured.values[k])
-        t.append(sim.t)
-        Va.append(sim.plant.air_data(sim.x13, cfg.sim.wind_ned, sim.gust_body)[0])
-        y = state12_from_x13(measured.values[k])
-        for name, identifier in identifiers.items():
-            est = identifier.update(u_prev, y)
-            estimates[name].append(est.y_hat)
-            if identifier.guard_trips and name not in diverged:
-                diverged.add(name)
-                events.append((sim.t, f"divergence:{name}"))
-            if name == cfg.identifiers.drive and error_rows is not None:
-                _check(k, "wnn/error", est.error, error_rows[k])
-        events.extend((sim.t, kind) for kind in controller_events.get(k, []))
-        u_prev = commands[int(stamp)]
-        events.extend((ev.t, ev.kind) for ev in sim.step(u_prev))
-        n = k + 1
-        if sim.crashed:
-            break
-    if n == 0:
-        raise GraphError(f"{run_dir}: no recorded state was answered by a command")
-    x_true = run.state.values[:n]
-
-    def rows(series, width=None):
-        if series is None:
-            return None
-        values = series.values[:n]
-        return values if width is None else values.reshape(n, *width)
-
-    return FlightRecord(
-        t=np.array(t), x_true=x_true, x_meas=measured.values[:n],
-        commands=np.array([commands[int(s)] for s in run.state.t_ns[:n]]), Va=np.array(Va),
-        reference=rows(run.reference) if cfg.controller is not None else None,
-        gains=rows(run.gains, (4, 3)) if cfg.controller is not None else None,
-        estimates={name: np.array(v) for name, v in estimates.items()}, events=events,
-        identifier_counters={name: dict(i.counters) for name, i in identifiers.items()})
+    raise GraphError(f"{run_dir}: the recording lost steps, so no metrics: " + ", ".join(
+        f"{topic} lacks {n}" for topic, n in lost.items()))
 
 
-def realtime_flight_record(run_dir: Path, drive: str) -> FlightRecord:
-    """The ``FlightRecord`` of a ``--realtime`` run, from the bag alone (``bagread``).
-
-    No replay: in real time the sim applies whichever command it holds at its tick, so the
-    recorded answers are not necessarily what the plant flew. Va is |body velocity| and the
-    drive identifier's estimate is y - e (bagread.flight_record), so these metrics are close
-    to, not bit-equal with, a lockstep or in-process run.
-    """
-    try:
-        return flight_record(read_run(run_dir, progress=False), identifier=drive)
-    except Exception as exc:  # noqa: BLE001
-        raise GraphError(f"{run_dir}: the recording cannot be read: {exc}") from None
-
-
-def _check(k: int, what: str, replayed: np.ndarray, recorded: np.ndarray) -> None:
-    if not np.array_equal(replayed, recorded):
-        diff = float(np.max(np.abs(np.asarray(replayed) - np.asarray(recorded))))
-        raise GraphError(f"step {k}: recorded {what} differs from the replay of the plant and "
-                         f"identifiers (max |diff| {diff:.3e}); the graph did not compute what "
-                         f"the in-process runner computes")
-
-
-__all__ = ["GraphError", "GraphResult", "flight_record_from_bag", "node_parameters", "run_graph"]
+__all__ = ["GraphError", "GraphResult", "node_parameters", "recorded_flight", "run_graph"]

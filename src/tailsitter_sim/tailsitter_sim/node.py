@@ -3,7 +3,10 @@
 ``ros2 run tailsitter_sim sim --ros-args --params-file sim.yaml``
 
 Per step k (stamp t_k = k * dt, integer ns): ``/clock``, ``state`` (true x13),
-``state/measured`` (``measured_x13()``, seeded noise), ``euler`` and ``imu``, all stamped t_k.
+``state/measured`` (``measured_x13()``, seeded noise), ``air_data`` (true [Va alpha beta]),
+``air_data/measured`` (``measured_air_data()``), ``euler`` and ``imu``, all stamped t_k.
+The plant's events (liftoff, touchdown, crash) go to ``events`` with ``origin: plant`` and
+the step k they happened in.
 
 - Lockstep (default): waits for the ``actuators`` message whose header.stamp is t_k, applies
   it over [t_k, t_k+1) and publishes step k+1. No answer within ``lockstep_timeout_s`` of wall
@@ -17,8 +20,11 @@ Per step k (stamp t_k = k * dt, integer ns): ``/clock``, ``state`` (true x13),
 
 Non-finite commands are rejected (counted, a ``rejected_input`` event) and the flight goes on
 with the valid answer or the held command. The clock starts only when every endpoint of
-every node in ``graph_nodes`` has matched (each node's ``ready`` event). Progress lines
-``progress {json}`` and a final ``result {json}`` go to stdout for bringup.
+every node in ``graph_nodes`` has matched (each node's ``ready`` event). At the end the sim
+publishes ``phase_end`` and, when ``wnn_id`` is in the graph, waits up to ACK_TIMEOUT_S for
+its ``identifier_counters`` answer, so the recording holds the identifiers' counters before
+bringup stops the nodes. Progress lines ``progress {json}`` and a final ``result {json}`` go
+to stdout for bringup.
 """
 from __future__ import annotations
 
@@ -49,6 +55,10 @@ class SimCore(Protocol):
     def true_x13(self) -> np.ndarray: ...
     def measured_x13(self) -> np.ndarray: ...
     def euler(self) -> np.ndarray: ...
+    def air_data(self) -> np.ndarray:
+        """True [Va alpha beta] (m/s, rad, rad) relative to wind and gusts."""
+    def measured_air_data(self) -> np.ndarray:
+        """[Va alpha beta] as the air-data sensor reads it (seeded noise)."""
     def imu(self) -> tuple[np.ndarray, np.ndarray]:
         """(gyro rad/s, specific force m/s^2) in base_link_frd."""
     def step(self, command: np.ndarray) -> list[tuple[float, str, str]]:
@@ -93,6 +103,12 @@ class SimulatorCore:
     def imu(self) -> tuple[np.ndarray, np.ndarray]:
         return self.sim.imu()
 
+    def air_data(self) -> np.ndarray:
+        return self.sim.air_data()
+
+    def measured_air_data(self) -> np.ndarray:
+        return self.sim.measured_air_data()
+
     def step(self, command: np.ndarray) -> list[tuple[float, str, str]]:
         return [(ev.t, ev.kind, ev.detail) for ev in self.sim.step(command)]
 
@@ -114,11 +130,17 @@ class SimNode(ros_io.GraphNode):
             os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
         self.lockstep_timeout_s = float(self.param("lockstep_timeout_s", 10.0))
         self._pub = {name: self.publisher(name) for name in
-                     (topics.CLOCK, topics.STATE, topics.STATE_MEASURED, topics.EULER, topics.IMU)}
-        self._msgs = (ros_io.Vector3Stamped(), ros_io.Imu())  # refilled every step
+                     (topics.CLOCK, topics.STATE, topics.STATE_MEASURED, topics.EULER, topics.IMU,
+                      topics.AIR_DATA, topics.AIR_DATA_MEASURED)}
+        # refilled every step: euler, imu, air data, measured air data
+        self._msgs = (ros_io.Vector3Stamped(), ros_io.Imu(), ros_io.Vector3Stamped(),
+                      ros_io.Vector3Stamped())
         self.subscription(topics.ACTUATORS, self._on_actuators)
         self.subscription(topics.EVENTS, self._on_event)
         self._ready_nodes: set[str] = set()
+        self._ending: dict | None = None  # the summary, once phase_end is out
+        self._ending_since = 0.0
+        self._exit_code = 0
         self.k = 0
         self.t_ns = 0
         self.started = False
@@ -140,6 +162,8 @@ class SimNode(ros_io.GraphNode):
         if event.get("kind") == "ready":
             self._ready_nodes.add(event.get("node"))
             self._maybe_start()
+        elif event.get("kind") == topics.IDENTIFIER_COUNTERS_EVENT and self._ending is not None:
+            self._exit()
 
     def on_ready(self) -> None:
         self._maybe_start()
@@ -157,13 +181,16 @@ class SimNode(ros_io.GraphNode):
 
     # --- one step ---------------------------------------------------------------------------
     def _publish_step(self) -> None:
-        """Publish step k: the measured state first (it starts the identifier and the
-        controller), then what only observers (recorder, ros2 CLI) read."""
+        """Publish step k: the measured air data and state first (the measured state starts
+        the identifier and the controller, and the controller pairs both by stamp), then what
+        only observers (recorder, ros2 CLI) read."""
         t_ns = self.t_ns = self.core.stamp_ns(self.k)
         self._published_at.append(time.monotonic())
         x_meas = self.core.measured_x13()
         msgs = self._msgs
         pub = self._pub
+        pub[topics.AIR_DATA_MEASURED].publish(
+            ros_io.air_data_message(self.core.measured_air_data(), t_ns, msgs[3]))
         pub[topics.STATE_MEASURED].publish(ros_io.odometry_cdr(x_meas, t_ns))
         self.awaiting_since = time.monotonic()
         pub[topics.CLOCK].publish(ros_io.clock_message(t_ns))
@@ -172,12 +199,13 @@ class SimNode(ros_io.GraphNode):
         gyro, specific_force = self.core.imu()
         pub[topics.IMU].publish(
             ros_io.imu_message(x_meas[QUATERNION], gyro, specific_force, t_ns, msgs[1]))
+        pub[topics.AIR_DATA].publish(ros_io.air_data_message(self.core.air_data(), t_ns, msgs[2]))
 
     def _advance(self, command: np.ndarray) -> None:
         """Apply ``command`` over [t_k, t_k+1); publish step k+1 or end the phase."""
         for t_s, kind, detail in self.core.step(command):
             self.events_seen.append(kind)
-            self.event(kind, t_s, detail=detail)
+            self.event(kind, t_s, detail=detail, origin=topics.PLANT_ORIGIN, step=self.k)
         self.k += 1
         reason = "duration" if self.k >= self.core.steps else self.core.stop_reason()
         if reason is not None:
@@ -186,7 +214,7 @@ class SimNode(ros_io.GraphNode):
             self._publish_step()
 
     def _on_actuators(self, msg) -> None:
-        if not self.started or self.finished.done():
+        if not self.started or self._ending is not None:
             return
         stamp, command = self.accepted_command(msg)
         if command is None:
@@ -199,7 +227,7 @@ class SimNode(ros_io.GraphNode):
 
     def _tick(self) -> None:
         """Real-time step: ZOH of the latest valid command, late if it does not answer t_k."""
-        if self.finished.done():
+        if self._ending is not None:
             return
         if self.answered_stamp != self.t_ns:
             self.late_commands += 1
@@ -209,6 +237,12 @@ class SimNode(ros_io.GraphNode):
     def _watch(self) -> None:
         now = time.monotonic()
         if not self.started or self.finished.done():
+            return
+        if self._ending is not None:
+            if now - self._ending_since > ACK_TIMEOUT_S:
+                print(f"sim: no {topics.IDENTIFIER_COUNTERS_EVENT} event from {topics.WNN_ID} "
+                      f"within {ACK_TIMEOUT_S} s of phase_end", file=sys.stderr, flush=True)
+                self._exit()
             return
         if now - self._last_progress >= PROGRESS_PERIOD_S:
             self._last_progress = now
@@ -240,13 +274,22 @@ class SimNode(ros_io.GraphNode):
                 "state_period_max_ms": float(periods.max())}
 
     def _finish_run(self, code: int, reason: str) -> None:
+        """Publish phase_end; exit once wnn_id has answered with its counters (or at once)."""
+        self.awaiting_since = None
         summary = {**self._summary(), **self._state_period_ms(), "reason": reason,
                    "events": self.events_seen}
         self.event("phase_end", self._t_s(), **summary)
+        self._ending, self._ending_since, self._exit_code = summary, time.monotonic(), code
+        if topics.WNN_ID not in self.graph_nodes:
+            self._exit()
+
+    def _exit(self) -> None:
+        if self.finished.done():
+            return
         for pub in [*self._pub.values(), self._events]:  # reliable: let every reader have it
             pub.wait_for_all_acked(ros_io.duration(ACK_TIMEOUT_S))
-        print("result " + json.dumps(summary), flush=True)
-        self.end(code)
+        print("result " + json.dumps(self._ending), flush=True)
+        self.end(self._exit_code)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -95,9 +95,14 @@ def stamp_of_step(k: int, rate_hz: float) -> int:
     return round(k * NS_PER_S / rate_hz)
 
 
+def step_of_stamp(stamp_ns: int, rate_hz: float) -> int:
+    """The step k stamped ``stamp_ns`` (inverse of :func:`stamp_of_step`)."""
+    return round(stamp_ns * rate_hz / NS_PER_S)
+
+
 def step_time(stamp_ns: int, rate_hz: float) -> float:
     """The simulator's time of the step stamped ``stamp_ns``: k / rate_hz, as Simulator.t."""
-    return round(stamp_ns * rate_hz / NS_PER_S) / rate_hz
+    return step_of_stamp(stamp_ns, rate_hz) / rate_hz
 
 
 def duration(seconds: float) -> Duration:
@@ -202,13 +207,31 @@ def x13_from_odometry_cdr(cdr: bytes) -> tuple[int, np.ndarray]:
     return stamp, np.array([px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz])
 
 
-def euler_message(euler: np.ndarray, t_ns: int, out: Vector3Stamped | None = None) -> Vector3Stamped:
-    """(phi, theta, psi) in rad, ZYX, of ``base_link_frd`` in ``map_ned``."""
+def vector3_stamped(values: np.ndarray, t_ns: int, frame_id: str,
+                    out: Vector3Stamped | None = None) -> Vector3Stamped:
+    """Three float64 values (x, y, z) stamped ``t_ns`` (exact; ``out``: a message to refill)."""
     msg = Vector3Stamped() if out is None else out
     msg.header.stamp = to_stamp(t_ns)
-    msg.header.frame_id = topics.WORLD_FRAME
-    msg.vector.x, msg.vector.y, msg.vector.z = (float(v) for v in euler)
+    msg.header.frame_id = frame_id
+    msg.vector.x, msg.vector.y, msg.vector.z = (float(v) for v in values)
     return msg
+
+
+def values_from_vector3_stamped(msg: Vector3Stamped) -> tuple[int, np.ndarray]:
+    """(stamp ns, [x y z]) of a Vector3Stamped: the inverse of :func:`vector3_stamped`."""
+    v = msg.vector
+    return stamp_ns(msg.header.stamp), np.array([v.x, v.y, v.z])
+
+
+def euler_message(euler: np.ndarray, t_ns: int, out: Vector3Stamped | None = None) -> Vector3Stamped:
+    """(phi, theta, psi) in rad, ZYX, of ``base_link_frd`` in ``map_ned``."""
+    return vector3_stamped(euler, t_ns, topics.WORLD_FRAME, out)
+
+
+def air_data_message(air_data: np.ndarray, t_ns: int,
+                     out: Vector3Stamped | None = None) -> Vector3Stamped:
+    """[Va alpha beta] (m/s, rad, rad) of ``base_link_frd`` relative to the air."""
+    return vector3_stamped(air_data, t_ns, topics.BODY_FRAME, out)
 
 
 def imu_message(e: np.ndarray, rates: np.ndarray, specific_force: np.ndarray, t_ns: int,
@@ -279,7 +302,7 @@ def array_from_multiarray(msg: Float64MultiArray) -> np.ndarray:
 
 
 SENSITIVITY_AXES = (("output", STATE_NAMES), ("input", INPUT_NAMES))
-ERROR_AXES = (("output", STATE_NAMES),)
+ERROR_AXES = (("output", STATE_NAMES),)  # also every identifier's estimate y_hat (12)
 GAIN_AXES = (("channel", INPUT_NAMES), ("gain", GAIN_NAMES))
 
 
@@ -330,10 +353,15 @@ class GraphNode(Node):
         self._endpoints[("pub", topic_name)] = pub
         return pub
 
-    def subscription(self, topic_name: str, callback: Callable, *, raw: bool = False):
+    def subscription(self, topic_name: str, callback: Callable, *, raw: bool = False,
+                     depth: int | None = None):
+        """A subscription with the table's QoS (``depth``: a deeper keep-last history)."""
         row = topics.topic(topic_name)
-        sub = self.create_subscription(message_type(topic_name), topic_name, callback,
-                                       qos_profile(row.qos), raw=raw)
+        qos = qos_profile(row.qos)
+        if depth is not None and row.qos.history == "keep_last":
+            qos.depth = max(qos.depth, depth)
+        sub = self.create_subscription(message_type(topic_name), topic_name, callback, qos,
+                                       raw=raw)
         self._endpoints[("sub", topic_name)] = sub
         return sub
 

@@ -3,7 +3,8 @@
 ROS-free on purpose: the recorder, the bag writer, the benchmarks and the tests read the same
 table. ``tailsitter_sim.ros_io`` turns the QoS entries into ``rclpy.qos.QoSProfile`` objects.
 Topic names follow DESIGN.md section 4 (all under ``/tailsitter``, plus ``/clock``); the one
-addition is ``state/measured`` (see docs/ros.md, "Deviations").
+additions are ``state/measured``, ``air_data``, ``air_data/measured`` and one
+``identifiers/<name>/estimate`` per identifier (see docs/ros.md, "Deviations").
 """
 from dataclasses import dataclass
 
@@ -31,9 +32,13 @@ class Qos:
     depth: int
 
 
-# Lockstep data: reliable, volatile, deep enough that the recorder never loses a sample while it
-# catches up (about 1 s of steps at 1000 steps/s).
+# Lockstep data: reliable, volatile, keep-last 1000 (about 1 s of steps at 1000 steps/s).
 DATA_QOS = Qos(reliability="reliable", durability="volatile", history="keep_last", depth=1000)
+# The recorder's own subscriptions keep more: it is outside the lockstep chain, so on a loaded
+# machine it falls behind the graph, and its history is where that backlog waits (a reader's
+# keep-last history overwrites the oldest sample when full: with 1000, a landing run lost 96
+# actuator commands). 5000 is the most Fast DDS's default resource limits let a reader hold.
+RECORDER_DEPTH = 5000
 # Events are rare and a late joiner (a `ros2 topic echo` started after the phase began, the
 # sim waiting for the other nodes' "ready") must still see them.
 EVENTS_QOS = Qos(reliability="reliable", durability="transient_local", history="keep_last", depth=100)
@@ -55,6 +60,19 @@ def _under(relative: str) -> str:
     return f"{NAMESPACE}/{relative}"
 
 
+# Every identifier kind tailsitter_wnn_id can run (its factory.CONFIG_MODELS; a test checks
+# they agree). The topic table is static, so each has its estimate topic; wnn_id publishes on
+# those of the phase's identifiers.run.
+IDENTIFIER_NAMES = ("wnn", "wnn_sp", "rls")
+
+
+def identifier_estimate(name: str) -> str:
+    """Topic of identifier ``name``'s estimate y_hat(k): 12 float64 (paper state order)."""
+    if name not in IDENTIFIER_NAMES:
+        raise KeyError(f"identifier {name!r} has no estimate topic ({', '.join(IDENTIFIER_NAMES)})")
+    return _under(f"identifiers/{name}/estimate")
+
+
 _ALL_NODES = GRAPH_NODES
 TOPICS: tuple[Topic, ...] = (
     # every node runs with use_sim_time, so each one's TimeSource subscribes /clock (the
@@ -69,20 +87,28 @@ TOPICS: tuple[Topic, ...] = (
           "roll, pitch, yaw (rad) of the true state"),
     Topic(_under("imu"), "sensor_msgs/msg/Imu", (SIM,), (RECORDER,), DATA_QOS,
           "body rates and specific force in base_link_frd"),
+    Topic(_under("air_data"), "geometry_msgs/msg/Vector3Stamped", (SIM,), (RECORDER,), DATA_QOS,
+          "true air data relative to wind and gusts: x = Va (m/s), y = alpha, z = beta (rad)"),
+    Topic(_under("air_data/measured"), "geometry_msgs/msg/Vector3Stamped", (SIM,),
+          (AWPID, RECORDER), DATA_QOS,
+          "measured air data (seeded probe noise): x = Va (m/s), y = alpha, z = beta (rad)"),
     Topic(_under("actuators"), "sensor_msgs/msg/JointState", (AWPID,), (SIM, WNN_ID, RECORDER),
           DATA_QOS, "delta_a delta_e delta_t delta_r; header.stamp = stamp of the state answered"),
     Topic(_under("wnn/estimate"), "nav_msgs/msg/Odometry", (WNN_ID,), (RECORDER,), DATA_QOS,
-          "the identifier's estimate y_hat(k) of the state"),
+          "the drive identifier's estimate y_hat(k) of the state"),
     Topic(_under("wnn/sensitivity"), "std_msgs/msg/Float64MultiArray", (WNN_ID,),
-          (AWPID, RECORDER), DATA_QOS, "d(output)/d(input), rows = y12 names, cols = delta names"),
+          (AWPID, RECORDER), DATA_QOS, "the drive identifier's d(output)/d(input), rows = y12, cols = delta"),
     Topic(_under("wnn/error"), "std_msgs/msg/Float64MultiArray", (WNN_ID,), (RECORDER,), DATA_QOS,
-          "identification error e(k) per identified output"),
+          "the drive identifier's error e(k) per identified output"),
+    *(Topic(identifier_estimate(name), "std_msgs/msg/Float64MultiArray", (WNN_ID,), (RECORDER,),
+            DATA_QOS, f"identifier {name}'s y_hat(k), exact, output = pn..psi (12)")
+      for name in IDENTIFIER_NAMES),
     Topic(_under("reference"), "nav_msgs/msg/Odometry", (AWPID,), (RECORDER,), DATA_QOS,
           "the reference the controller tracks at that instant"),
     Topic(_under("awpid/gains"), "std_msgs/msg/Float64MultiArray", (AWPID,), (RECORDER,),
           DATA_QOS, "kp ki kd of each channel, as they adapt"),
-    Topic(_under("events"), "std_msgs/msg/String", _ALL_NODES, (SIM, RECORDER), EVENTS_QOS,
-          "JSON events: ready, phase start/end, rejected input, lockstep timeout, crash"),
+    Topic(_under("events"), "std_msgs/msg/String", _ALL_NODES, (SIM, WNN_ID, RECORDER), EVENTS_QOS,
+          "JSON events: ready, phase start/end, identifier counters, rejected input, crash, ..."),
 )
 
 BY_NAME = {topic.name: topic for topic in TOPICS}
@@ -92,6 +118,8 @@ STATE = _under("state")
 STATE_MEASURED = _under("state/measured")
 EULER = _under("euler")
 IMU = _under("imu")
+AIR_DATA = _under("air_data")
+AIR_DATA_MEASURED = _under("air_data/measured")
 ACTUATORS = _under("actuators")
 WNN_ESTIMATE = _under("wnn/estimate")
 WNN_SENSITIVITY = _under("wnn/sensitivity")
@@ -99,6 +127,15 @@ WNN_ERROR = _under("wnn/error")
 REFERENCE = _under("reference")
 AWPID_GAINS = _under("awpid/gains")
 EVENTS = _under("events")
+
+# Events of the flight itself (the runner's FlightRecord.events) carry ``"origin"`` and
+# ``"step"`` (the step k during which the in-process runner records them); within a step the
+# runner records them in this order of origin. Other events (ready, phase_start, phase_end,
+# rejected_input, ...) describe the graph, not the flight.
+IDENTIFIER_ORIGIN, CONTROLLER_ORIGIN, PLANT_ORIGIN = "identifier", "controller", "plant"
+FLIGHT_EVENT_ORIGINS = (IDENTIFIER_ORIGIN, CONTROLLER_ORIGIN, PLANT_ORIGIN)
+# wnn_id's answer to the sim's phase_end: {"counters": {name: {updates, guard_trips, ...}}}
+IDENTIFIER_COUNTERS_EVENT = "identifier_counters"
 
 
 def topic(name: str) -> Topic:

@@ -2,11 +2,17 @@
 
 ``ros2 run tailsitter_wnn_id wnn_id --ros-args --params-file wnn_id.yaml``
 
-For each measured state y(k) it calls ``identifier.update(u_prev, y12(k))`` and publishes
-``wnn/estimate`` (y_hat(k) as Odometry, stamped t_k), ``wnn/sensitivity`` (12 x 4, rows =
-outputs, cols = inputs) and ``wnn/error`` (12). ``u_prev`` is u(k-1), the ``actuators``
-command stamped with the previous state's stamp; before the first command it is the
-phase's ``initial_command``.
+For each measured state y(k) it calls ``update(u_prev, y12(k))`` of every identifier of the
+phase (``identifiers.run``) and publishes, for the *drive* identifier (``identifiers.drive``,
+the one whose sensitivity the controller uses), ``wnn/sensitivity`` (12 x 4, rows = outputs,
+cols = inputs), ``wnn/estimate`` (y_hat(k) as Odometry, stamped t_k) and ``wnn/error`` (12);
+and for every identifier ``identifiers/<name>/estimate`` (y_hat(k), 12 float64, exact).
+``u_prev`` is u(k-1), the ``actuators`` command stamped with the previous state's stamp;
+before the first command it is the phase's ``initial_command``.
+
+An identifier's first guard trip is a ``divergence:<name>`` event (``origin: identifier``,
+the step k). When the sim publishes ``phase_end``, wnn_id answers with an
+``identifier_counters`` event (every identifier's updates, guard trips, rejected inputs).
 
 - Lockstep (default): state k waits until u(k-1) has arrived (states and commands come from
   different publishers and may arrive in either order), so the pairing is exact.
@@ -30,9 +36,13 @@ from tailsitter_sim.frames import state12_from_x13, x13_from_state12
 
 class IdentifierCore(Protocol):
     initial_command: np.ndarray
+    drive: str  # the identifier whose outputs go to wnn/*
 
-    def update(self, u_prev: np.ndarray, y12: np.ndarray):
-        """-> object with ``y_hat`` (12,), ``error`` (12,), ``sensitivity`` (12, 4)."""
+    def update(self, u_prev: np.ndarray, y12: np.ndarray) -> dict:
+        """-> {name: object with ``y_hat`` (12,), ``error`` (12,), ``sensitivity`` (12, 4)}."""
+
+    def counters(self) -> dict[str, dict[str, int]]:
+        """{name: {updates, guard_trips, rejected_inputs}}."""
 
     def new_events(self) -> list[str]:
         """Events since the last call (e.g. ``divergence:wnn``)."""
@@ -66,10 +76,12 @@ class IdentifiersCore:
         self.initial_command = np.array(node.required_param("initial_command"), dtype=np.float64)
         self._diverged: set[str] = set()
 
-    def update(self, u_prev: np.ndarray, y12: np.ndarray):
-        outputs = {name: identifier.update(u_prev, y12)
-                   for name, identifier in self.identifiers.items()}
-        return outputs[self.drive]
+    def update(self, u_prev: np.ndarray, y12: np.ndarray) -> dict:
+        return {name: identifier.update(u_prev, y12)
+                for name, identifier in self.identifiers.items()}
+
+    def counters(self) -> dict[str, dict[str, int]]:
+        return {name: dict(identifier.counters) for name, identifier in self.identifiers.items()}
 
     def warm_up(self) -> None:
         for identifier in self.identifiers.values():
@@ -91,6 +103,11 @@ class WnnIdNode(ros_io.GraphNode):
         self.core = make_core(self)
         self.core.warm_up()  # before "ready": no first-step compile delay in real time
         self.realtime = bool(self.param("realtime", False))
+        self.rate_hz = float(self.required_param("rate_hz"))
+        # every kind's topic (the table is static); the phase's identifiers publish on theirs
+        self._estimates = {name: self.publisher(topics.identifier_estimate(name))
+                           for name in topics.IDENTIFIER_NAMES}
+        self._estimate_msg = ros_io.multiarray(np.zeros(12), ros_io.ERROR_AXES)
         self._estimate = self.publisher(topics.WNN_ESTIMATE)
         self._sensitivity = self.publisher(topics.WNN_SENSITIVITY)
         self._error = self.publisher(topics.WNN_ERROR)
@@ -98,6 +115,7 @@ class WnnIdNode(ros_io.GraphNode):
                       ros_io.multiarray(np.zeros(12), ros_io.ERROR_AXES))  # refilled per step
         self.subscription(topics.STATE_MEASURED, self._on_state, raw=True)
         self.subscription(topics.ACTUATORS, self._on_actuators)
+        self.subscription(topics.EVENTS, self._on_event)
         self._states: collections.deque = collections.deque()
         self._commands: dict[int, np.ndarray] = {}
         self._previous_stamp: int | None = None  # stamp of the last state answered
@@ -112,6 +130,12 @@ class WnnIdNode(ros_io.GraphNode):
         if not self.realtime:
             self._commands.setdefault(stamp, command)
             self._drain()
+
+    def _on_event(self, msg) -> None:
+        event = ros_io.parse_event(msg)
+        if event.get("kind") == "phase_end" and event.get("node") == topics.SIM:
+            self.event(topics.IDENTIFIER_COUNTERS_EVENT, event.get("t"),
+                       counters=self.core.counters())
 
     def _on_state(self, cdr: bytes) -> None:
         self._states.append(ros_io.x13_from_odometry_cdr(cdr))
@@ -133,14 +157,19 @@ class WnnIdNode(ros_io.GraphNode):
 
     def _answer(self, stamp: int, u_prev: np.ndarray, x13: np.ndarray) -> None:
         """Sensitivity first (the controller waits for it), then what observers read."""
-        out = self.core.update(u_prev, state12_from_x13(x13))
+        outputs = self.core.update(u_prev, state12_from_x13(x13))
+        out = outputs[self.core.drive]
         sensitivity_msg, error_msg = self._msgs
         self._sensitivity.publish(
             ros_io.multiarray(out.sensitivity, ros_io.SENSITIVITY_AXES, sensitivity_msg))
         self._estimate.publish(ros_io.odometry_cdr(x13_from_state12(out.y_hat), stamp))
         self._error.publish(ros_io.multiarray(out.error, ros_io.ERROR_AXES, error_msg))
+        for name, output in outputs.items():
+            self._estimates[name].publish(
+                ros_io.multiarray(output.y_hat, ros_io.ERROR_AXES, self._estimate_msg))
         for kind in self.core.new_events():
-            self.event(kind, stamp / ros_io.NS_PER_S)
+            self.event(kind, ros_io.step_time(stamp, self.rate_hz), origin=topics.IDENTIFIER_ORIGIN,
+                       step=ros_io.step_of_stamp(stamp, self.rate_hz))
 
 
 def main(args: list[str] | None = None) -> int:
