@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from tailsitter_bringup.config import load_phase
+from tailsitter_bringup.metrics import PAPER_TABLE7
 from tailsitter_bringup.runner import run_inprocess
 
 TURBULENT = {"sim": {"turbulence": "light", "sensor_noise": {"enabled": True}}}
@@ -50,6 +51,8 @@ def test_identification_phase_reports_every_identifier():
 def test_phase_succeeds_nominal(phase):
     m = run_inprocess(load_phase(phase), seed=0).metrics
     assert m["verdict"] == "success", criteria(m)
+    for name, paper in PAPER_TABLE7[phase].items():  # issue 4's target: half of Table 7
+        assert m["tracking_rms"][name] <= paper / 2, (name, m["tracking_rms"][name], paper)
 
 
 # Known misses, kept failing in the verdict (README, Flight results; docs/control.md, Limits).
@@ -57,7 +60,6 @@ def test_phase_succeeds_nominal(phase):
 MISSES = {
     "cruise": "rms_airspeed_error 0.224 m/s > 0.2: the Dryden u-gust's content above 1 Hz "
               "(about 0.13 m/s RMS) is beyond the throttle loop",
-    "landing": "horizontal_drift 1.24 m > 1 m: one gust excursion at 39 s in the tail-first descent",
 }
 
 
@@ -65,7 +67,7 @@ MISSES = {
 @pytest.mark.parametrize("phase", [
     "takeoff",
     pytest.param("cruise", marks=pytest.mark.xfail(strict=True, reason=MISSES["cruise"])),
-    pytest.param("landing", marks=pytest.mark.xfail(strict=True, reason=MISSES["landing"])),
+    "landing",
 ])
 def test_phase_succeeds_in_light_turbulence_with_sensor_noise(phase):
     m = run_inprocess(load_phase(phase, overrides=TURBULENT), seed=0).metrics

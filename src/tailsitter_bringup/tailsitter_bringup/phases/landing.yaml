@@ -41,8 +41,8 @@ controller:
     motor_cut_altitude_m: 0.0   # throttle cut on ground contact ...
     motor_cut_confirm_steps: 5  # ... seen on 5 consecutive steps (0.05 s)
     outer:
-      kp_pos: 2.0          # 1/s^2
-      kd_pos: 2.5          # 1/s
+      kp_pos: 4.0          # 1/s^2
+      kd_pos: 3.5          # 1/s
       max_tilt_rad: 0.4    # rad: leans into sustained side gusts
       heading_rad: 0.0
   channels:

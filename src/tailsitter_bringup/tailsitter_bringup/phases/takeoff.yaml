@@ -35,8 +35,8 @@ controller:
     climb_rate_mps: 1.0
     climb_accel_mps2: 0.5
     outer:
-      kp_pos: 2.0          # 1/s^2
-      kd_pos: 2.5          # 1/s
+      kp_pos: 4.0          # 1/s^2
+      kd_pos: 3.5          # 1/s
       max_tilt_rad: 0.15
       heading_rad: 0.0     # belly faces north, as in Table 1 (psi = 0)
   channels:
