@@ -53,7 +53,9 @@ class NullCore:
     """Plant, identifier and controller that do nothing (every node of the ring uses it)."""
 
     period_s = DT_NS / NS_PER_S
+    rate_hz = NS_PER_S / DT_NS
     initial_command = np.zeros(4)
+    drive = "wnn"
 
     def __init__(self, node) -> None:
         self.steps = int(node.param("steps", 1000))
@@ -72,6 +74,11 @@ class NullCore:
     def imu(self):
         return _ZERO3, _ZERO3
 
+    def air_data(self):
+        return _ZERO3
+
+    measured_air_data = air_data
+
     def step(self, command):
         return []
 
@@ -82,7 +89,10 @@ class NullCore:
         pass
 
     def update(self, u_prev, y12):
-        return _CONSTANT
+        return {self.drive: _CONSTANT}
+
+    def counters(self):
+        return {self.drive: {}}
 
     def new_events(self):
         return []
@@ -90,7 +100,7 @@ class NullCore:
     def time_of(self, stamp_ns: int) -> float:
         return stamp_ns / NS_PER_S
 
-    def step_controller(self, t, x13, sensitivity):
+    def step_controller(self, t, x13, sensitivity, air_data):
         return _CONSTANT
 
 
@@ -125,12 +135,13 @@ def bare_ring(steps: int = 3000, *, executor: str = "events", timeout_s: float =
     env["TAILSITTER_EXECUTOR"] = executor
     log_dir = Path(tempfile.mkdtemp(prefix="tailsitter-ring-"))
     graph = f"graph_nodes:=[{','.join(RING)}]"
+    rate = f"rate_hz:={NS_PER_S / DT_NS}"
     processes = []
     try:
         for role in RING:
             processes.append(NodeProcess(
                 role, "tailsitter_bringup.graph_bench", ["-p", graph, "-p", f"steps:={steps}",
-                                                         "-p", "use_sim_time:=true"],
+                                                         "-p", rate, "-p", "use_sim_time:=true"],
                 env=env, log_dir=log_dir, args=["--role", role]))
         if not processes[0].wait(timeout_s):
             raise RuntimeError(f"bare ring: sim did not finish {steps} steps in {timeout_s} s")
