@@ -95,3 +95,10 @@ def test_cruise_airspeed_deficit_lowers_the_pitch_reference():
         ref = guidance.reference(0.0, (0.0, 0.0, -10.0), (cfg.airspeed_mps, 0.0, 0.0), level, Va, 0.0)
         pitch.append(euler_from_quaternion(ref.e)[1])
     assert pitch[1] - pitch[0] == pytest.approx(-0.5 * cfg.kp_Va)
+
+
+def test_scalar_euler_quaternion_matches_the_sims():
+    from tailsitter_awpid.attitude import from_euler
+
+    for angles in [(0.0, 0.0, 0.0), (0.1, -0.2, 0.3), (0.0, math.pi / 2, 0.7), (-1.0, 0.4, -2.5)]:
+        np.testing.assert_allclose(from_euler(*angles), quaternion_from_euler(*angles), rtol=0, atol=1e-15)

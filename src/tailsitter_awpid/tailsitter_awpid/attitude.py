@@ -69,6 +69,19 @@ def tilt_from_up(b: Vec3) -> Quat:
     return (w / n, x / n, y / n, 0.0)
 
 
+def from_euler(phi: float, theta: float, psi: float) -> Quat:
+    """Unit quaternion (body FRD -> NED) of ZYX Euler angles in rad (B&M appendix B)."""
+    cph, sph = math.cos(phi / 2), math.sin(phi / 2)
+    cth, sth = math.cos(theta / 2), math.sin(theta / 2)
+    cps, sps = math.cos(psi / 2), math.sin(psi / 2)
+    return (
+        cps * cth * cph + sps * sth * sph,
+        cps * cth * sph - sps * sth * cph,
+        cps * sth * cph + sps * cth * sph,
+        sps * cth * cph - cps * sth * sph,
+    )
+
+
 def yaw_of(e: Quat) -> float:
     """ZYX yaw psi (rad); used in level flight only (undefined at theta = 90 deg)."""
     e0, e1, e2, e3 = e

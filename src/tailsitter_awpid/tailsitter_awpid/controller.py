@@ -46,9 +46,9 @@ class Controller:
     def __init__(self, config: ControllerConfig, initial_command: np.ndarray) -> None:
         self.config = config
         channels = config.channels.ordered()
-        self.weights = np.array(
-            [[ch.error.get(name, 0.0) for name in ERROR_NAMES] for ch in channels]
-        )  # (4, 14): channel error = weights @ error signals
+        # channel error = sum of weight * error signal over the channel's (index, weight) terms
+        self._error_terms = [[(ERROR_NAMES.index(name), weight) for name, weight in ch.error.items()]
+                             for ch in channels]
         n_inputs = len(CHANNELS)  # flat index of [row_j, j] in the (12, 4) sensitivity
         self._sensitivity_index = np.array(
             [Y12_NAMES.index(ch.sensitivity_output) * n_inputs + j for j, ch in enumerate(channels)])
@@ -75,13 +75,23 @@ class Controller:
         """(4,) s_j = sign_j * d(y_hat[row_j])/d(u_j); the PID bank screens and clips it."""
         return sensitivity.take(self._sensitivity_index) * self._sensitivity_signs
 
+    def _channel_errors(self, signals: tuple[float, ...]) -> np.ndarray:
+        """(4,) e_j = sum_i w_ji * signal_i over the channel's terms (a plain loop: 4 x 2-3 terms)."""
+        errors = []
+        for terms in self._error_terms:
+            e = 0.0
+            for i, weight in terms:
+                e += weight * signals[i]
+            errors.append(e)
+        return np.array(errors)
+
     def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray,
              air_data: np.ndarray) -> ControllerOutput:
         """u(k) at time ``t`` (s) from the measured state x13 (see docs/architecture.md), the
         (12, 4) identifier sensitivity d(y_hat)/d(u) and the measured air data
         ``air_data`` = [Va alpha beta] (m/s, rad, rad; ``Simulator.measured_air_data()``)."""
-        if np.shape(air_data) != (3,):
-            raise ValueError(f"air_data must be [Va alpha beta] of shape (3,), got shape {np.shape(air_data)}")
+        if getattr(air_data, "shape", None) != (3,):
+            raise ValueError(f"air_data must be an array [Va alpha beta] of shape (3,), got {air_data!r}")
         pn, pe, pd, u, v, w, e0, e1, e2, e3, p, q, r = x13.tolist()
         Va = self.airspeed.update(float(air_data[0]), math.sqrt(u * u + v * v + w * w))
         alpha = float(air_data[1])
@@ -92,14 +102,14 @@ class Controller:
         ref = self.guidance.reference(t, p_ned, v_ned, e, Va, alpha)
         v_ref = rotate_inverse(e, ref.v_ned)
         att = attitude_error(e, ref.e)
-        signals = np.array((
+        signals = (
             ref.p_ned[0] - pn, ref.p_ned[1] - pe, ref.p_ned[2] - pd,
             v_ref[0] - u, v_ref[1] - v, v_ref[2] - w,
             -p, -q, -r,  # the rate reference is zero
             att[0], att[1], att[2],
             ref.Va - Va, ref.h + pd,  # airspeed hold on the filtered measured Va
-        ))
-        errors = self.weights @ signals
+        )  # in ERROR_NAMES order
+        errors = self._channel_errors(signals)
         events: tuple[str, ...] = ()
         if ref.motor_cut and not self._motor_cut:
             self._motor_cut = True

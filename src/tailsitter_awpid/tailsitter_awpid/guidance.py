@@ -11,9 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from tailsitter_sim.frames import quaternion_from_euler
-
-from .attitude import Quat, Vec3, multiply, pitch_of, tilt_from_up, wrap_angle, yaw_of
+from .attitude import Quat, Vec3, from_euler, multiply, pitch_of, tilt_from_up, wrap_angle, yaw_of
 from .config import CruiseGuidance, HoverOuterLoop, LandingGuidance, TakeoffGuidance
 
 
@@ -31,7 +29,7 @@ class Reference:
 
 def upright(heading_rad: float) -> Quat:
     """Hover attitude: body x up (theta = 90 deg), belly (body z) facing ``heading_rad``."""
-    return tuple(quaternion_from_euler(0.0, math.pi / 2, heading_rad).tolist())
+    return from_euler(0.0, math.pi / 2, heading_rad)
 
 
 def hover_attitude(outer: HoverOuterLoop, gravity: float, e_upright: Quat,
@@ -142,7 +140,7 @@ class CruiseHoldGuidance:
         theta_ref = cfg.theta_trim_rad + pitch_offset
         theta_ref = min(theta_ref, pitch_of(e) + cfg.max_alpha_rad - alpha)  # stall limiter
         phi_ref = min(cfg.max_bank_rad, max(-cfg.max_bank_rad, cfg.kp_psi * wrap_angle(psi_ref - psi)))
-        e_ref = tuple(quaternion_from_euler(phi_ref, theta_ref, psi_ref).tolist())
+        e_ref = from_euler(phi_ref, theta_ref, psi_ref)
         vn, ve = cfg.airspeed_mps * math.cos(psi_ref), cfg.airspeed_mps * math.sin(psi_ref)
         p_ref = (p0[0] + vn * (t - t0), p0[1] + ve * (t - t0), -h_ref)
         return Reference(p_ref, (vn, ve, 0.0), e_ref, cfg.airspeed_mps, h_ref)
