@@ -100,3 +100,24 @@ def test_nan_command_is_rejected_reported_and_the_flight_goes_on(tmp_path, bring
     assert np.array_equal(recorded.state.values, expected.x_true)
     metrics = (run.out_dir / "metrics.json").read_text()
     assert '"rejected_inputs": 3' in metrics
+
+
+def test_stalled_recorder_catches_up_without_losing_a_step(tmp_path, bringup):
+    """The recorder stopped for 2 s while the lockstep graph runs on (over 1000 steps at
+    full speed, what the old keep-last 1000 histories lost): every step is recorded; a
+    recording that loses one fails the run naming the topics instead."""
+    run = bringup(tmp_path / "run", "--phase", "cruise", "--duration", "15")
+    run.wait_for_log("sim", "progress")
+    recorder = run.node_pids()[topics.RECORDER]
+    os.kill(recorder, signal.SIGSTOP)
+    try:
+        time.sleep(2.0)
+    finally:
+        os.kill(recorder, signal.SIGCONT)
+    code = run.communicate(timeout_s=120)
+    assert "the recording lost steps" not in run.stderr
+    assert code == 0, run.stderr[-2000:]
+    metrics = json.loads((run.out_dir / "metrics.json").read_text())
+    assert metrics["steps"] == 1500
+    counts = _open(run.out_dir)
+    assert counts[topics.ACTUATORS] == counts[topics.AWPID_GAINS] == 1500

@@ -2,10 +2,9 @@
 
 ``ros2 run tailsitter_bringup recorder --ros-args -p output_dir:=runs/x -p use_sim_time:=true``
 
-Raw subscriptions (no deserialization) with the table's QoS, but a keep-last history of
-``topics.RECORDER_DEPTH`` (5000) instead of the table's 1000: the recorder is outside the
-lockstep chain and falls behind on a loaded machine, and a full reader history overwrites
-its oldest sample (a landing run lost 96 commands that way). Bag timestamps are sim time:
+Raw subscriptions (no deserialization) with the table's QoS, whose keep-last 5000 holds the
+backlog while the recorder, outside the lockstep chain, catches up on a loaded machine
+(``topics.DATA_QOS``). Bag timestamps are sim time:
 a stamped message (header first, and ``/clock``) is logged at its own stamp, read straight
 from the CDR bytes; an unstamped one (arrays, events) at the latest sim time seen. So the
 recording is the same whichever order the topics reach the recorder. The chunk in progress
@@ -44,7 +43,7 @@ class Recorder(GraphNode):
         self.latest_ns = 0
         self.received = 0
         for row in rows:
-            self.subscription(row.name, self._callback(row), raw=True, depth=topics.RECORDER_DEPTH)
+            self.subscription(row.name, self._callback(row), raw=True)
         self.create_timer(flush_period_s, self.writer.flush, clock=steady_clock())
         self.start_ready_check()
 

@@ -353,15 +353,10 @@ class GraphNode(Node):
         self._endpoints[("pub", topic_name)] = pub
         return pub
 
-    def subscription(self, topic_name: str, callback: Callable, *, raw: bool = False,
-                     depth: int | None = None):
-        """A subscription with the table's QoS (``depth``: a deeper keep-last history)."""
+    def subscription(self, topic_name: str, callback: Callable, *, raw: bool = False):
         row = topics.topic(topic_name)
-        qos = qos_profile(row.qos)
-        if depth is not None and row.qos.history == "keep_last":
-            qos.depth = max(qos.depth, depth)
-        sub = self.create_subscription(message_type(topic_name), topic_name, callback, qos,
-                                       raw=raw)
+        sub = self.create_subscription(message_type(topic_name), topic_name, callback,
+                                       qos_profile(row.qos), raw=raw)
         self._endpoints[("sub", topic_name)] = sub
         return sub
 

@@ -32,13 +32,13 @@ class Qos:
     depth: int
 
 
-# Lockstep data: reliable, volatile, keep-last 1000 (about 1 s of steps at 1000 steps/s).
-DATA_QOS = Qos(reliability="reliable", durability="volatile", history="keep_last", depth=1000)
-# The recorder's own subscriptions keep more: it is outside the lockstep chain, so on a loaded
-# machine it falls behind the graph, and its history is where that backlog waits (a reader's
-# keep-last history overwrites the oldest sample when full: with 1000, a landing run lost 96
-# actuator commands). 5000 is the most Fast DDS's default resource limits let a reader hold.
-RECORDER_DEPTH = 5000
+# Lockstep data: reliable, volatile, keep-last 5000. The recorder is outside the lockstep
+# chain, so on a loaded machine it falls behind the graph, and the backlog waits in the
+# publishers' and its own histories; a full keep-last history overwrites its oldest sample
+# (with 1000, a landing run lost 96 actuator commands; a recorder stopped for 2 s lost 914
+# samples, with 5000 none). 5000 is the most a Fast DDS reader holds with its default
+# resource limits (KEEP_ALL made ``publish`` fail once they were reached).
+DATA_QOS = Qos(reliability="reliable", durability="volatile", history="keep_last", depth=5000)
 # Events are rare and a late joiner (a `ros2 topic echo` started after the phase began, the
 # sim waiting for the other nodes' "ready") must still see them.
 EVENTS_QOS = Qos(reliability="reliable", durability="transient_local", history="keep_last", depth=100)
