@@ -23,7 +23,8 @@ ERROR_NAMES = Y12_NAMES + ("Va", "h")
 pn pe pd: NED position (m); u v w: body FRD velocity (m/s); p q r: body rates (rad/s);
 phi theta psi: body-axis components (about body x, y, z) of the quaternion attitude error
 (rad), equal to the Euler-angle errors for small errors in level flight and free of the
-Euler singularity at theta = 90 deg; Va: speed (m/s); h: altitude (m).
+Euler singularity at theta = 90 deg; Va: airspeed (m/s, the measured air data through
+airspeed.ComplementaryAirspeed); h: altitude (m).
 """
 
 ErrorName = Literal[
