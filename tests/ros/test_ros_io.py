@@ -117,7 +117,8 @@ def test_odometry_cdr_fast_path_equals_rclpy(seed):
 def test_cdr_stamp_of_every_stamped_type():
     t_ns = 123_456_789_012
     for msg in (ros_io.clock_message(t_ns), ros_io.odometry_from_x13(np.zeros(13), t_ns),
-                ros_io.euler_message(np.zeros(3), t_ns), ros_io.actuators_message(np.zeros(4), t_ns),
+                ros_io.vector3_stamped(np.zeros(3), t_ns, topics.WORLD_FRAME),
+                ros_io.actuators_message(np.zeros(4), t_ns),
                 ros_io.imu_message(np.ones(4), np.zeros(3), np.zeros(3), t_ns)):
         assert ros_io.cdr_stamp_ns(serialize_message(msg)) == t_ns, type(msg).__name__
     with pytest.raises(ValueError, match="little-endian"):
@@ -144,3 +145,17 @@ def test_every_identifier_kind_has_its_estimate_topic():
                for n in CONFIG_MODELS)
     with pytest.raises(KeyError, match="no estimate topic"):
         topics.identifier_estimate("kalman")
+
+
+def test_vector3_stamped_cdr_equals_rclpy_bit_for_bit():
+    """euler and air data go out as CDR bytes made without rclpy: the same bytes, exact back."""
+    t_ns = 12_340_000_000
+    air_data = np.array([19.87654321, -0.0123, 1e-17])
+    cdr = ros_io.air_data_cdr(air_data, t_ns)
+    assert cdr == serialize_message(ros_io.vector3_stamped(air_data, t_ns, topics.BODY_FRAME))
+    assert ros_io.euler_cdr(air_data, t_ns) == serialize_message(
+        ros_io.vector3_stamped(air_data, t_ns, topics.WORLD_FRAME))
+    stamp, decoded = ros_io.values_from_vector3_stamped_cdr(cdr)
+    assert stamp == t_ns and np.array_equal(decoded, air_data)
+    long_frame = serialize_message(ros_io.vector3_stamped(air_data, t_ns, "a_longer_frame_id"))
+    assert np.array_equal(ros_io.values_from_vector3_stamped_cdr(long_frame)[1], air_data)

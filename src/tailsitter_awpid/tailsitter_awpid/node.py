@@ -104,7 +104,7 @@ class AwpidNode(ros_io.GraphNode):
         self._msgs = (ros_io.JointState(), ros_io.multiarray(np.ones((4, 3)), ros_io.GAIN_AXES))
         self.subscription(topics.STATE_MEASURED, self._on_state, raw=True)
         self.subscription(topics.WNN_SENSITIVITY, self._on_sensitivity)
-        self.subscription(topics.AIR_DATA_MEASURED, self._on_air_data)
+        self.subscription(topics.AIR_DATA_MEASURED, self._on_air_data, raw=True)
         self._states: collections.deque = collections.deque()
         self._sensitivities: collections.deque = collections.deque()
         self._air_data: dict[int, np.ndarray] = {}  # stamp ns -> measured [Va alpha beta]
@@ -118,8 +118,8 @@ class AwpidNode(ros_io.GraphNode):
         self._sensitivities.append(ros_io.array_from_multiarray(msg))
         self._drain()
 
-    def _on_air_data(self, msg) -> None:
-        stamp, air_data = ros_io.values_from_vector3_stamped(msg)
+    def _on_air_data(self, cdr: bytes) -> None:
+        stamp, air_data = ros_io.values_from_vector3_stamped_cdr(cdr)
         self._air_data[stamp] = air_data
         self._drain()
 

@@ -132,9 +132,7 @@ class SimNode(ros_io.GraphNode):
         self._pub = {name: self.publisher(name) for name in
                      (topics.CLOCK, topics.STATE, topics.STATE_MEASURED, topics.EULER, topics.IMU,
                       topics.AIR_DATA, topics.AIR_DATA_MEASURED)}
-        # refilled every step: euler, imu, air data, measured air data
-        self._msgs = (ros_io.Vector3Stamped(), ros_io.Imu(), ros_io.Vector3Stamped(),
-                      ros_io.Vector3Stamped())
+        self._imu_msg = ros_io.Imu()  # refilled every step
         self.subscription(topics.ACTUATORS, self._on_actuators)
         self.subscription(topics.EVENTS, self._on_event)
         self._ready_nodes: set[str] = set()
@@ -187,19 +185,17 @@ class SimNode(ros_io.GraphNode):
         t_ns = self.t_ns = self.core.stamp_ns(self.k)
         self._published_at.append(time.monotonic())
         x_meas = self.core.measured_x13()
-        msgs = self._msgs
         pub = self._pub
-        pub[topics.AIR_DATA_MEASURED].publish(
-            ros_io.air_data_message(self.core.measured_air_data(), t_ns, msgs[3]))
+        pub[topics.AIR_DATA_MEASURED].publish(ros_io.air_data_cdr(self.core.measured_air_data(), t_ns))
         pub[topics.STATE_MEASURED].publish(ros_io.odometry_cdr(x_meas, t_ns))
         self.awaiting_since = time.monotonic()
         pub[topics.CLOCK].publish(ros_io.clock_message(t_ns))
         pub[topics.STATE].publish(ros_io.odometry_cdr(self.core.true_x13(), t_ns))
-        pub[topics.EULER].publish(ros_io.euler_message(self.core.euler(), t_ns, msgs[0]))
+        pub[topics.EULER].publish(ros_io.euler_cdr(self.core.euler(), t_ns))
         gyro, specific_force = self.core.imu()
         pub[topics.IMU].publish(
-            ros_io.imu_message(x_meas[QUATERNION], gyro, specific_force, t_ns, msgs[1]))
-        pub[topics.AIR_DATA].publish(ros_io.air_data_message(self.core.air_data(), t_ns, msgs[2]))
+            ros_io.imu_message(x_meas[QUATERNION], gyro, specific_force, t_ns, self._imu_msg))
+        pub[topics.AIR_DATA].publish(ros_io.air_data_cdr(self.core.air_data(), t_ns))
 
     def _advance(self, command: np.ndarray) -> None:
         """Apply ``command`` over [t_k, t_k+1); publish step k+1 or end the phase."""

@@ -171,10 +171,11 @@ def _cdr_align(offset: int, size: int) -> int:
     return offset + (-(offset - 4)) % size
 
 
-def _odometry_doubles_at(cdr: bytes) -> int:
-    """Offset of pose.pose.position.x: after the stamp and the two frame-id strings."""
+def _doubles_at(cdr: bytes, strings: int) -> int:
+    """Offset of the first double after the stamp and ``strings`` strings (Odometry: 2,
+    header.frame_id and child_frame_id, then pose.pose.position.x; Vector3Stamped: 1)."""
     offset = 12
-    for _ in range(2):  # header.frame_id, child_frame_id
+    for _ in range(strings):
         offset = _cdr_align(offset, 4)
         offset += 4 + _U32.unpack_from(cdr, offset)[0]
     return _cdr_align(offset, 8)
@@ -184,7 +185,7 @@ def _odometry_doubles_at(cdr: bytes) -> int:
 def _odometry_template(frame_id: str, child_frame_id: str) -> tuple[bytes, int]:
     cdr = serialize_message(Odometry(child_frame_id=child_frame_id,
                                      header=Header(frame_id=frame_id)))
-    return cdr, _odometry_doubles_at(cdr)
+    return cdr, _doubles_at(cdr, 2)
 
 
 def odometry_cdr(x13: np.ndarray, t_ns: int) -> bytes:
@@ -201,7 +202,7 @@ def odometry_cdr(x13: np.ndarray, t_ns: int) -> bytes:
 def x13_from_odometry_cdr(cdr: bytes) -> tuple[int, np.ndarray]:
     """(stamp ns, x13) of a serialized Odometry: :func:`x13_from_odometry` without rclpy."""
     stamp = cdr_stamp_ns(cdr)
-    at = _odometry_doubles_at(cdr)
+    at = _doubles_at(cdr, 2)
     px, py, pz, qx, qy, qz, qw = _POSE.unpack_from(cdr, at)
     vx, vy, vz, wx, wy, wz = _TWIST.unpack_from(cdr, at + 8 * _TWIST_AT)
     return stamp, np.array([px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz])
@@ -209,7 +210,10 @@ def x13_from_odometry_cdr(cdr: bytes) -> tuple[int, np.ndarray]:
 
 def vector3_stamped(values: np.ndarray, t_ns: int, frame_id: str,
                     out: Vector3Stamped | None = None) -> Vector3Stamped:
-    """Three float64 values (x, y, z) stamped ``t_ns`` (exact; ``out``: a message to refill)."""
+    """Three float64 values (x, y, z) stamped ``t_ns`` (exact; ``out``: a message to refill).
+
+    For nodes of your own; the project's nodes publish :func:`vector3_stamped_cdr` (same bytes).
+    """
     msg = Vector3Stamped() if out is None else out
     msg.header.stamp = to_stamp(t_ns)
     msg.header.frame_id = frame_id
@@ -217,21 +221,39 @@ def vector3_stamped(values: np.ndarray, t_ns: int, frame_id: str,
     return msg
 
 
-def values_from_vector3_stamped(msg: Vector3Stamped) -> tuple[int, np.ndarray]:
-    """(stamp ns, [x y z]) of a Vector3Stamped: the inverse of :func:`vector3_stamped`."""
-    v = msg.vector
-    return stamp_ns(msg.header.stamp), np.array([v.x, v.y, v.z])
+# The same hot path for Vector3Stamped (rclpy: about 35 us to serialize, 70 us to deserialize
+# one here under load; these: a few microseconds, bit for bit).
+_VECTOR3 = struct.Struct("<3d")
 
 
-def euler_message(euler: np.ndarray, t_ns: int, out: Vector3Stamped | None = None) -> Vector3Stamped:
+@lru_cache(maxsize=4)
+def _vector3_template(frame_id: str) -> tuple[bytes, int]:
+    cdr = serialize_message(Vector3Stamped(header=Header(frame_id=frame_id)))
+    return cdr, _doubles_at(cdr, 1)
+
+
+def vector3_stamped_cdr(values: np.ndarray, t_ns: int, frame_id: str) -> bytes:
+    """:func:`vector3_stamped` as serialized CDR bytes, ready for ``publish``."""
+    template, at = _vector3_template(frame_id)
+    cdr = bytearray(template)
+    _STAMP.pack_into(cdr, 4, *divmod(int(t_ns), NS_PER_S))
+    _VECTOR3.pack_into(cdr, at, *(float(v) for v in values))
+    return bytes(cdr)
+
+
+def values_from_vector3_stamped_cdr(cdr: bytes) -> tuple[int, np.ndarray]:
+    """(stamp ns, [x y z]) of a serialized Vector3Stamped, without rclpy."""
+    return cdr_stamp_ns(cdr), np.array(_VECTOR3.unpack_from(cdr, _doubles_at(cdr, 1)))
+
+
+def euler_cdr(euler: np.ndarray, t_ns: int) -> bytes:
     """(phi, theta, psi) in rad, ZYX, of ``base_link_frd`` in ``map_ned``."""
-    return vector3_stamped(euler, t_ns, topics.WORLD_FRAME, out)
+    return vector3_stamped_cdr(euler, t_ns, topics.WORLD_FRAME)
 
 
-def air_data_message(air_data: np.ndarray, t_ns: int,
-                     out: Vector3Stamped | None = None) -> Vector3Stamped:
+def air_data_cdr(air_data: np.ndarray, t_ns: int) -> bytes:
     """[Va alpha beta] (m/s, rad, rad) of ``base_link_frd`` relative to the air."""
-    return vector3_stamped(air_data, t_ns, topics.BODY_FRAME, out)
+    return vector3_stamped_cdr(air_data, t_ns, topics.BODY_FRAME)
 
 
 def imu_message(e: np.ndarray, rates: np.ndarray, specific_force: np.ndarray, t_ns: int,
