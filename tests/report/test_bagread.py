@@ -1,9 +1,11 @@
 """bagread: a recording comes back as the arrays that were recorded, stamped on the sim clock."""
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
-from bagfactory import Recorded, msg, odometry, qos, write_bag, write_run
+from bagfactory import Recorded, header, msg, odometry, qos, write_bag, write_run
 
 from tailsitter_bringup.bagread import BagError, flight_record, lost_messages, read_run
 from tailsitter_bringup.orchestrator import GraphError, recorded_flight
@@ -78,3 +80,44 @@ def test_lost_commands_fail_the_graph_run_loudly(tmp_path):
     assert lost_messages(read_run(lossy.path, progress=False)) == {ACTUATORS: 10}
     with pytest.raises(GraphError, match=f"lost steps.*{ACTUATORS} lacks 10"):
         recorded_flight(lossy.path, "wnn")
+
+
+def test_flight_record_takes_airspeed_events_and_counters_from_their_topics(tmp_path):
+    """Va from air_data (not |body velocity|), the flight's events in the runner's order
+    (by step, then identifier / controller / plant, whatever order they were logged in),
+    graph events left out, the identifiers' counters from wnn_id's final event."""
+    from tailsitter_sim import topics as T
+
+    x = [0.0, 0.0, -10.0, 15.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    types = {name: (T.BY_NAME[name].type, qos()) for name in (T.STATE, T.ACTUATORS, T.AIR_DATA, T.EVENTS)}
+    recorded = []
+    for k in range(5):
+        ns = k * 10_000_000
+        recorded += [
+            Recorded(T.STATE, ns, odometry(ns, x)),
+            Recorded(T.AIR_DATA, ns, msg("geometry_msgs/msg/Vector3Stamped", header=header(ns),
+                                         vector=msg("geometry_msgs/msg/Vector3", x=17.0 + k, y=0.1, z=0.0))),
+            Recorded(T.ACTUATORS, ns, msg("sensor_msgs/msg/JointState", header=header(ns),
+                                          name=list(INPUT_NAMES), position=np.zeros(4),
+                                          velocity=np.zeros(0), effort=np.zeros(0))),
+        ]
+
+    def event(ns, **body):
+        return Recorded(T.EVENTS, ns, msg("std_msgs/msg/String", data=json.dumps(body)))
+
+    counters = {"wnn": {"updates": 5, "guard_trips": 1, "rejected_inputs": 0}}
+    recorded += [
+        event(1, kind="phase_start", node="sim", t=0.0),
+        event(30_000_000, kind="touchdown", node="sim", t=0.0375, origin="plant", step=3),
+        event(30_000_001, kind="divergence:wnn", node="wnn_id", t=0.03, origin="identifier", step=3),
+        event(30_000_002, kind="motor_cut", node="awpid", t=0.02, origin="controller", step=2),
+        event(40_000_000, kind="phase_end", node="sim", t=0.05, steps=5),
+        event(40_000_001, kind="identifier_counters", node="wnn_id", t=0.05, counters=counters),
+    ]
+    bag = write_bag(tmp_path / "events", types, recorded)
+    run = read_run(bag, progress=False)
+    assert lost_messages(run) == {}
+    rec = flight_record(run)
+    assert np.array_equal(rec.Va, 17.0 + np.arange(5))
+    assert rec.events == [(0.02, "motor_cut"), (0.03, "divergence:wnn"), (0.0375, "touchdown")]
+    assert rec.identifier_counters == counters
