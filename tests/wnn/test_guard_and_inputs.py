@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from conftest import SCALING
+from linear_system import SCALING
 from tailsitter_wnn_id.config import RLSConfig, WNNConfig
 from tailsitter_wnn_id.factory import make_identifier
 

@@ -1,7 +1,7 @@
 """A known linear system is identified to a stated RMS (after a 5 s warm-up at 100 Hz)."""
 import numpy as np
 
-from conftest import SCALING
+from linear_system import SCALING
 from tailsitter_wnn_id.factory import make_identifier
 
 STEPS, WARMUP = 2000, 500
