@@ -79,14 +79,16 @@ def test_nan_command_is_rejected_reported_and_the_flight_goes_on(tmp_path, bring
 
     def answer_with_nan(msg):
         matched = publisher.get_subscription_count() >= 3  # sim, wnn_id and the recorder
-        if matched and len(sent) < 3 and msg.header.stamp.sec >= 1:  # three NaNs after 1 s
+        # three NaNs, as soon as the foreign publisher has matched (the graph does not wait
+        # for it: a fixed sim time could pass before discovery under load)
+        if matched and len(sent) < 3:
             publisher.publish(ros_io.actuators_message(
                 [math.nan, 0.0, 0.5, 0.0], ros_io.stamp_ns(msg.header.stamp)))
             sent.append(ros_io.stamp_ns(msg.header.stamp))
 
     observer.create_subscription(ros_io.message_type(topics.STATE_MEASURED), topics.STATE_MEASURED,
                                  answer_with_nan, ros_io.qos_profile(topics.DATA_QOS))
-    run = bringup(tmp_path / "run", "--phase", "cruise", "--duration", "4", "--seed", "1")
+    run = bringup(tmp_path / "run", "--phase", "cruise", "--duration", "20", "--seed", "1")
     assert run.communicate(timeout_s=120) == 0, run.stderr[-3000:]
     assert len(sent) == 3
 
@@ -96,7 +98,7 @@ def test_nan_command_is_rejected_reported_and_the_flight_goes_on(tmp_path, bring
     assert sorted(by_node) == ["sim"] * 3 + ["wnn_id"] * 3  # both consumers refuse them
     assert all("non-finite" in e.text for e in rejected)
     # the flight went on, unchanged: every state equals the in-process flight
-    expected = fly(load_phase("cruise", overrides={"duration_s": 4.0}), seed=1)
+    expected = fly(load_phase("cruise", overrides={"duration_s": 20.0}), seed=1)
     assert np.array_equal(recorded.state.values, expected.x_true)
     metrics = (run.out_dir / "metrics.json").read_text()
     assert '"rejected_inputs": 3' in metrics

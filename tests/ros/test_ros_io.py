@@ -159,3 +159,17 @@ def test_vector3_stamped_cdr_equals_rclpy_bit_for_bit():
     assert stamp == t_ns and np.array_equal(decoded, air_data)
     long_frame = serialize_message(ros_io.vector3_stamped(air_data, t_ns, "a_longer_frame_id"))
     assert np.array_equal(ros_io.values_from_vector3_stamped_cdr(long_frame)[1], air_data)
+
+
+def test_multiarray_cdr_equals_rclpy_bit_for_bit():
+    """Sensitivity, errors, estimates and gains go out as CDR bytes made without rclpy."""
+    sensitivity = RNG.normal(size=(12, 4))
+    cdr = ros_io.multiarray_cdr(sensitivity, ros_io.SENSITIVITY_AXES)
+    assert cdr == serialize_message(ros_io.multiarray(sensitivity, ros_io.SENSITIVITY_AXES))
+    decoded = ros_io.array_from_multiarray_cdr(cdr, ros_io.SENSITIVITY_AXES)
+    assert np.array_equal(decoded, sensitivity)
+    gains = ros_io.multiarray_cdr(np.ones((4, 3)), ros_io.GAIN_AXES)
+    with pytest.raises(ValueError, match="not laid out as"):
+        ros_io.array_from_multiarray_cdr(gains, ros_io.SENSITIVITY_AXES)
+    with pytest.raises(ValueError, match="does not match"):
+        ros_io.multiarray_cdr(np.zeros(3), ros_io.ERROR_AXES)

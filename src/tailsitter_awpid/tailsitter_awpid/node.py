@@ -101,9 +101,9 @@ class AwpidNode(ros_io.GraphNode):
         self._actuators = self.publisher(topics.ACTUATORS)
         self._reference = self.publisher(topics.REFERENCE)
         self._gains = self.publisher(topics.AWPID_GAINS)
-        self._msgs = (ros_io.JointState(), ros_io.multiarray(np.ones((4, 3)), ros_io.GAIN_AXES))
+        self._actuators_msg = ros_io.JointState()  # refilled every step
         self.subscription(topics.STATE_MEASURED, self._on_state, raw=True)
-        self.subscription(topics.WNN_SENSITIVITY, self._on_sensitivity)
+        self.subscription(topics.WNN_SENSITIVITY, self._on_sensitivity, raw=True)
         self.subscription(topics.AIR_DATA_MEASURED, self._on_air_data, raw=True)
         self._states: collections.deque = collections.deque()
         self._sensitivities: collections.deque = collections.deque()
@@ -114,8 +114,8 @@ class AwpidNode(ros_io.GraphNode):
         self._states.append(ros_io.x13_from_odometry_cdr(cdr))
         self._drain()
 
-    def _on_sensitivity(self, msg) -> None:
-        self._sensitivities.append(ros_io.array_from_multiarray(msg))
+    def _on_sensitivity(self, cdr: bytes) -> None:
+        self._sensitivities.append(ros_io.array_from_multiarray_cdr(cdr, ros_io.SENSITIVITY_AXES))
         self._drain()
 
     def _on_air_data(self, cdr: bytes) -> None:
@@ -130,11 +130,10 @@ class AwpidNode(ros_io.GraphNode):
             air_data = self._air_data.pop(stamp)
             t = self.core.time_of(stamp)
             out = self.core.step(t, x13, sensitivity, air_data)
-            actuators_msg, gains_msg = self._msgs
-            self._actuators.publish(ros_io.actuators_message(out.command, stamp, actuators_msg))
+            self._actuators.publish(ros_io.actuators_message(out.command, stamp, self._actuators_msg))
             if out.reference is not None:  # observers only: after the command
                 self._reference.publish(ros_io.odometry_cdr(out.reference, stamp))
-                self._gains.publish(ros_io.multiarray(out.gains, ros_io.GAIN_AXES, gains_msg))
+                self._gains.publish(ros_io.multiarray_cdr(out.gains, ros_io.GAIN_AXES))
             for name in out.events:
                 self.event(name, t, origin=topics.CONTROLLER_ORIGIN,
                            step=ros_io.step_of_stamp(stamp, self.core.rate_hz))

@@ -107,12 +107,9 @@ class WnnIdNode(ros_io.GraphNode):
         # every kind's topic (the table is static); the phase's identifiers publish on theirs
         self._estimates = {name: self.publisher(topics.identifier_estimate(name))
                            for name in topics.IDENTIFIER_NAMES}
-        self._estimate_msg = ros_io.multiarray(np.zeros(12), ros_io.ERROR_AXES)
         self._estimate = self.publisher(topics.WNN_ESTIMATE)
         self._sensitivity = self.publisher(topics.WNN_SENSITIVITY)
         self._error = self.publisher(topics.WNN_ERROR)
-        self._msgs = (ros_io.multiarray(np.zeros((12, 4)), ros_io.SENSITIVITY_AXES),
-                      ros_io.multiarray(np.zeros(12), ros_io.ERROR_AXES))  # refilled per step
         self.subscription(topics.STATE_MEASURED, self._on_state, raw=True)
         self.subscription(topics.ACTUATORS, self._on_actuators)
         self.subscription(topics.EVENTS, self._on_event)
@@ -159,14 +156,11 @@ class WnnIdNode(ros_io.GraphNode):
         """Sensitivity first (the controller waits for it), then what observers read."""
         outputs = self.core.update(u_prev, state12_from_x13(x13))
         out = outputs[self.core.drive]
-        sensitivity_msg, error_msg = self._msgs
-        self._sensitivity.publish(
-            ros_io.multiarray(out.sensitivity, ros_io.SENSITIVITY_AXES, sensitivity_msg))
+        self._sensitivity.publish(ros_io.multiarray_cdr(out.sensitivity, ros_io.SENSITIVITY_AXES))
         self._estimate.publish(ros_io.odometry_cdr(x13_from_state12(out.y_hat), stamp))
-        self._error.publish(ros_io.multiarray(out.error, ros_io.ERROR_AXES, error_msg))
+        self._error.publish(ros_io.multiarray_cdr(out.error, ros_io.ERROR_AXES))
         for name, output in outputs.items():
-            self._estimates[name].publish(
-                ros_io.multiarray(output.y_hat, ros_io.ERROR_AXES, self._estimate_msg))
+            self._estimates[name].publish(ros_io.multiarray_cdr(output.y_hat, ros_io.ERROR_AXES))
         for kind in self.core.new_events():
             self.event(kind, ros_io.step_time(stamp, self.rate_hz), origin=topics.IDENTIFIER_ORIGIN,
                        step=ros_io.step_of_stamp(stamp, self.rate_hz))
