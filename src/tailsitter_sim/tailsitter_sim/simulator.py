@@ -19,6 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from .environment import DrydenGust, turbulence_heading, turbulence_to_ned
 from .frames import (INPUT_NAMES, QUATERNION, as_vector, quaternion_from_rotation_vector, quaternion_multiply,
                      rotation_body_to_ned, state12_from_x13, x13_from_state12)
+from . import stepping
 from .plant import Plant
 from .vehicle import Vehicle
 
@@ -93,6 +94,14 @@ class Simulator:
         self._lag_gain = np.where(tau > 0, -np.expm1(-self.substep_dt / np.where(tau > 0, tau, 1.0)), 1.0)
         self._wind_ned = np.array(self.config.wind_ned, dtype=float)
         self._turbulence_to_ned = turbulence_to_ned(turbulence_heading(self._wind_ned, self.config.turbulence_heading))
+        # the hot path's constants, read once (no pydantic attribute lookups per step)
+        self._params = self.plant.params
+        self._delta_min, self._delta_max = self.plant.delta_min, self.plant.delta_max
+        self._substeps = self.config.substeps
+        self._ground_contact = self.config.ground_contact
+        noise = self.config.sensor_noise
+        self._noise_enabled = noise.enabled
+        self._air_data_sigma = np.array([noise.airspeed, noise.flow_angle, noise.flow_angle])
         self.reset()
 
     # ------------------------------------------------------------------ set-up
@@ -162,7 +171,7 @@ class Simulator:
 
     def air_data(self) -> np.ndarray:
         """True [Va alpha beta] (m/s, rad, rad) relative to the air: steady wind plus this step's gust."""
-        return np.array(self.plant.air_data(self.x13, self._air_ned))
+        return stepping.true_air_data(self.x13, self._air_ned)
 
     def measured_air_data(self) -> np.ndarray:
         """[Va alpha beta] of the pitot-static probe and vanes, with this step's noise if enabled.
@@ -178,20 +187,19 @@ class Simulator:
 
     def specific_force(self) -> np.ndarray:
         """True specific force (non-gravitational force / mass), m/s^2, body FRD."""
-        x = self.x13
-        g_body = rotation_body_to_ned(x[QUATERNION]).T @ np.array([0.0, 0.0, self.plant.gravity])
-        if self.on_ground:
-            return -g_body  # the ground carries the weight
-        fm = self.plant.forces_moments(x, self.delta, self._air_ned)
-        return fm[:3] / self.plant.mass - g_body
+        return stepping.specific_force(self.x13, self.delta, self._air_ned, self._params, self.on_ground)
 
     # ------------------------------------------------------------------ stepping
     def step(self, command) -> list[Event]:
-        """Advance one output period with ``command`` = [da de dt dr] held; return the events."""
+        """Advance one output period with ``command`` = [da de dt dr] held; return the events.
+
+        Substeps in the air (lag, RK4) run in the compiled ``stepping.advance``; ground contact here.
+        """
         cmd = as_vector(command, 4, "command")
         events: list[Event] = []
-        if np.all(np.isfinite(cmd)):
-            self.command = self.plant.clip(cmd)
+        finite, clipped = stepping.screen_command(cmd, self._delta_min, self._delta_max)
+        if finite:
+            self.command = clipped
         else:
             self.rejected_commands += 1
             events.append(Event(self.t, "rejected_command",
@@ -200,12 +208,7 @@ class Simulator:
         if self._gust is not None:
             self._set_gust(self._gust.sample())
         if not self.crashed:
-            for i in range(self.config.substeps):
-                t_sub = (self.step_count + (i + 1) / self.config.substeps) / self.config.rate_hz
-                self.delta = self.delta + self._lag_gain * (self.command - self.delta)
-                events.extend(self._substep(t_sub))
-                if self.crashed:
-                    break
+            events.extend(self._advance())
         self.step_count += 1
         self._measure()
         return events
@@ -215,18 +218,36 @@ class Simulator:
         self.gust_ned = self._turbulence_to_ned @ gust_turbulence_frame
         self._air_ned = self._wind_ned + self.gust_ned
 
-    def _substep(self, t_sub: float) -> list[Event]:
-        if self.on_ground:
-            fm = self.plant.forces_moments(self.x13, self.delta, self._air_ned)
-            f_down = (rotation_body_to_ned(self.x13[QUATERNION]) @ fm[:3])[2]
-            if f_down >= 0:
-                return []  # the ground holds the vehicle: no sinking, sliding or turning
-            self.on_ground = False
-            events = [Event(t_sub, "liftoff", f"net upward force {-f_down:.3f} N", {"net_up_force": float(-f_down)})]
-        else:
-            events = []
+    def _advance(self) -> list[Event]:
+        """The substeps of this step: in the air compiled (``stepping.advance``), on the ground here."""
+        events: list[Event] = []
+        i = 0
+        while i < self._substeps:
+            self.x13, self.delta, i, status = stepping.advance(
+                self.x13, self.delta, self.command, self._lag_gain, self._air_ned, self._params, self.substep_dt,
+                i, self._substeps, self._ground_contact, self.on_ground)
+            if status == stepping.DONE:
+                break
+            t_sub = (self.step_count + (i + 1) / self._substeps) / self.config.rate_hz
+            if status == stepping.ON_GROUND:
+                events.extend(self._ground_substep(t_sub))
+            else:  # CONTACT: self.x13 is the substep's result, at or below pd = 0
+                events.append(self._touch_ground(t_sub, self.x13))
+            if self.crashed:
+                break
+            i += 1
+        return events
+
+    def _ground_substep(self, t_sub: float) -> list[Event]:
+        """A substep standing on the ground (delta already lagged): held, or lift-off and one RK4 step."""
+        fm = self.plant.forces_moments(self.x13, self.delta, self._air_ned)
+        f_down = (rotation_body_to_ned(self.x13[QUATERNION]) @ fm[:3])[2]
+        if f_down >= 0:
+            return []  # the ground holds the vehicle: no sinking, sliding or turning
+        self.on_ground = False
+        events = [Event(t_sub, "liftoff", f"net upward force {-f_down:.3f} N", {"net_up_force": float(-f_down)})]
         x_next = self.plant.rk4_step(self.x13, self.delta, self.substep_dt, self._air_ned)
-        if self.config.ground_contact and x_next[2] >= 0:
+        if self._ground_contact and x_next[2] >= 0:
             events.append(self._touch_ground(t_sub, x_next))
         else:
             self.x13 = x_next
@@ -258,11 +279,11 @@ class Simulator:
         x = self.x13
         accel = self.specific_force()
         air = self.air_data()
-        noise = self.config.sensor_noise
-        if not noise.enabled:
+        if not self._noise_enabled:
             self._measured, self._gyro, self._accel, self._measured_air_data = x.copy(), x[10:13].copy(), accel, air
             return
-        air += np.array([noise.airspeed, noise.flow_angle, noise.flow_angle]) * self._air_data_rng.standard_normal(3)
+        noise = self.config.sensor_noise
+        air += self._air_data_sigma * self._air_data_rng.standard_normal(3)
         air[1] = math.remainder(air[1], 2.0 * math.pi)
         self._measured_air_data = air
         n = self._noise_rng.standard_normal(15)

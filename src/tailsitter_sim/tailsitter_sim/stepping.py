@@ -1,0 +1,91 @@
+"""The compiled hot path of ``Simulator.step``: command screening, substeps in the air, sensors.
+
+numba kernels (``dynamics``' settings: no fastmath, IEEE-exact) doing per output step what
+``Simulator`` used to do with numpy calls: clip the command, run the actuator lag and the RK4
+substeps in the air, and compute the true specific force and air data. Each
+kernel performs the same floating-point operations in the same order as the numpy code it
+replaces, so the results are bit for bit those of before (tests/sim/test_sim_digest.py).
+Frames and layouts as in ``dynamics``: x13 = [pn pe pd u v w e0 e1 e2 e3 p q r], body FRD,
+world NED, delta = [delta_a delta_e delta_t delta_r], ``air_ned`` = steady wind + gust (m/s, NED).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .dynamics import _jit, air_data, forces_moments_into, ned_to_body, rk4_step
+from .params import GRAVITY, MASS
+
+# why ``advance`` returned (Simulator then handles the substep with numpy, see ``advance``)
+DONE, ON_GROUND, CONTACT = 0, 1, 2
+
+
+@_jit
+def screen_command(command, delta_min, delta_max):
+    """(True, command clipped to [delta_min, delta_max]) if every element is finite, else (False, command).
+
+    The clip is numpy's: min(max(c, lo), hi) with a strict comparison, so -0.0 clips to a 0.0 bound.
+    """
+    out = np.empty(4)
+    for i in range(4):
+        c = command[i]
+        if not math.isfinite(c):
+            return False, command
+        c = c if c > delta_min[i] else delta_min[i]
+        out[i] = c if c < delta_max[i] else delta_max[i]
+    return True, out
+
+
+@_jit
+def advance(x, delta, command, lag_gain, air_ned, P, dt, first, substeps, ground_contact, on_ground):
+    """Substeps ``first``..``substeps``-1 of one output period in the air, dt (s) each.
+
+    Per substep: the first-order lag delta + lag_gain (command - delta) (zero-order hold,
+    exact), then one RK4 step with delta and the air velocity held. Returns (x13, delta, i,
+    status), x13 and delta new arrays: DONE after the last substep (i = substeps); ON_GROUND
+    at substep i when the vehicle stands on the ground (delta lagged, x13 not stepped); CONTACT
+    when substep i's RK4 step reached pd >= 0 (x13 is that step's result). The caller resolves
+    those two with ``Simulator``'s numpy code, whose R @ v products round as OpenBLAS's dgemv
+    does (not as a sequential sum), and resumes at i + 1.
+    """
+    zero3 = np.zeros(3)
+    for i in range(first, substeps):
+        new_delta = np.empty(4)
+        for j in range(4):
+            new_delta[j] = delta[j] + lag_gain[j] * (command[j] - delta[j])
+        delta = new_delta
+        if on_ground:
+            return x, delta, i, ON_GROUND
+        x_next = rk4_step(x, delta, air_ned, zero3, P, dt)
+        if ground_contact and x_next[2] >= 0:
+            return x_next, delta, i, CONTACT
+        x = x_next
+    return x, delta, substeps, DONE
+
+
+@_jit
+def specific_force(x, delta, air_ned, P, on_ground):
+    """True specific force (non-gravitational force / mass), m/s^2, body FRD, as a new (3,) array.
+
+    On the ground it is minus gravity in body axes (the ground carries the weight).
+    """
+    gx, gy, gz = ned_to_body(x, 0.0, 0.0, P[GRAVITY])
+    out = np.empty(3)
+    if on_ground:
+        out[0], out[1], out[2] = -gx, -gy, -gz
+        return out
+    fm = np.empty(6)
+    forces_moments_into(fm, x, delta, air_ned, np.zeros(3), P)
+    mass = P[MASS]
+    out[0], out[1], out[2] = fm[0] / mass - gx, fm[1] / mass - gy, fm[2] / mass - gz
+    return out
+
+
+@_jit
+def true_air_data(x, air_ned):
+    """[Va alpha beta] (m/s, rad, rad) relative to the air moving at ``air_ned``, as a new (3,) array."""
+    Va, alpha, beta, _, _, _ = air_data(x, air_ned, np.zeros(3))
+    out = np.empty(3)
+    out[0], out[1], out[2] = Va, alpha, beta
+    return out
