@@ -13,8 +13,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from .jit import exact_jit as _jit
 from .params import (
     A_PROP, AR, ALPHA0, B, C, C_D90, C_M90, C_DDE, C_DP, C_DQ, C_L0, C_LA, C_LDE, C_LL0, C_LLB,
     C_LLDA, C_LLDR, C_LLP, C_LLR, C_LQ, C_M0, C_MA, C_MDE, C_MQ, C_N0, C_NB, C_NDA, C_NDR,
@@ -23,7 +23,6 @@ from .params import (
     K_OMEGA, K_TP, M_SIGMOID, MASS, RHO, S, S_PROP, SLIPSTREAM_ON, SURFACE_FRACTION,
 )
 
-_jit = njit(cache=True, fastmath=False, error_model="numpy")
 VA_MIN = 1e-9  # m/s: below this airspeed alpha and beta are defined as 0 (forces scale with Va^2)
 
 

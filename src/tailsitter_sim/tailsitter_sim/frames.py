@@ -9,7 +9,8 @@ Conventions (docs/architecture.md, DESIGN.md section 3):
 - ``y12 = [pn pe pd u v w p q r phi theta psi]``: the paper's output vector, ZYX Euler angles.
 - ``delta = [delta_a delta_e delta_t delta_r]``: surfaces in rad, throttle 0..1.
 
-All functions take and return numpy float arrays; none imports ROS.
+All functions take and return numpy float arrays; none imports ROS. The Euler conversions run
+compiled (``jit.exact_jit``) with the same results as CPython's math on floats.
 """
 from __future__ import annotations
 
@@ -17,15 +18,25 @@ import math
 
 import numpy as np
 
+from .jit import exact_jit
+
 STATE_NAMES = ("pn", "pe", "pd", "u", "v", "w", "p", "q", "r", "phi", "theta", "psi")
 X13_NAMES = ("pn", "pe", "pd", "u", "v", "w", "e0", "e1", "e2", "e3", "p", "q", "r")
 INPUT_NAMES = ("delta_a", "delta_e", "delta_t", "delta_r")
+
+_X13_LABEL = "x13 " + " ".join(X13_NAMES)  # names of the vectors in errors
+_Y12_LABEL = "y12 " + " ".join(STATE_NAMES)
 
 # index slices into x13
 POSITION = slice(0, 3)
 VELOCITY = slice(3, 6)
 QUATERNION = slice(6, 10)
 RATES = slice(10, 13)
+
+
+def _floats(e) -> list[float]:
+    """The elements of a sequence or array as Python floats (fast for numpy arrays)."""
+    return np.asarray(e, dtype=float).tolist()
 
 
 def as_vector(value, n: int, name: str) -> np.ndarray:
@@ -55,16 +66,21 @@ def euler_from_quaternion(e) -> np.ndarray:
     At theta = +-90 deg roll and yaw are not separable; the split returned there is the one
     of atan2 and is only an output (the plant never integrates Euler angles).
     """
-    e0, e1, e2, e3 = (float(c) for c in e)
+    return np.array(_euler(*_floats(e)))
+
+
+@exact_jit
+def _euler(e0, e1, e2, e3):
+    """(phi, theta, psi) rad of the unit quaternion e0..e3 (``euler_from_quaternion``), compiled."""
     phi = math.atan2(2 * (e0 * e1 + e2 * e3), e0 * e0 + e3 * e3 - e1 * e1 - e2 * e2)
     theta = math.asin(max(-1.0, min(1.0, 2 * (e0 * e2 - e1 * e3))))
     psi = math.atan2(2 * (e0 * e3 + e1 * e2), e0 * e0 + e1 * e1 - e2 * e2 - e3 * e3)
-    return np.array([phi, theta, psi])
+    return phi, theta, psi
 
 
 def rotation_body_to_ned(e) -> np.ndarray:
     """3x3 rotation R with v_ned = R @ v_body for the unit quaternion e (B&M appendix B)."""
-    e0, e1, e2, e3 = (float(c) for c in e)
+    e0, e1, e2, e3 = _floats(e)
     return np.array([
         [e1 * e1 + e0 * e0 - e2 * e2 - e3 * e3, 2 * (e1 * e2 - e3 * e0), 2 * (e1 * e3 + e2 * e0)],
         [2 * (e1 * e2 + e3 * e0), e2 * e2 + e0 * e0 - e1 * e1 - e3 * e3, 2 * (e2 * e3 - e1 * e0)],
@@ -74,8 +90,8 @@ def rotation_body_to_ned(e) -> np.ndarray:
 
 def quaternion_multiply(a, b) -> np.ndarray:
     """Hamilton product a * b of scalar-first quaternions (rotation b first, then a)."""
-    a0, a1, a2, a3 = (float(c) for c in a)
-    b0, b1, b2, b3 = (float(c) for c in b)
+    a0, a1, a2, a3 = _floats(a)
+    b0, b1, b2, b3 = _floats(b)
     return np.array([
         a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
         a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
@@ -124,11 +140,20 @@ def quaternion_from_rotation_vector(rv) -> np.ndarray:
 
 def x13_from_state12(y12) -> np.ndarray:
     """x13 from the paper's 12-state vector [pn pe pd u v w p q r phi theta psi]."""
-    y = as_vector(y12, 12, "y12 " + " ".join(STATE_NAMES))
+    y = as_vector(y12, 12, _Y12_LABEL)
     return np.concatenate((y[0:6], quaternion_from_euler(y[9], y[10], y[11]), y[6:9]))
 
 
 def state12_from_x13(x13) -> np.ndarray:
     """The paper's 12-state vector [pn pe pd u v w p q r phi theta psi] from x13."""
-    x = as_vector(x13, 13, "x13 " + " ".join(X13_NAMES))
-    return np.concatenate((x[0:6], x[10:13], euler_from_quaternion(x[6:10])))
+    return _state12(as_vector(x13, 13, _X13_LABEL))
+
+
+@exact_jit
+def _state12(x):
+    """``state12_from_x13`` of a validated (13,) array, compiled."""
+    y = np.empty(12)
+    y[0:6] = x[0:6]
+    y[6:9] = x[10:13]
+    y[9], y[10], y[11] = _euler(x[6], x[7], x[8], x[9])
+    return y

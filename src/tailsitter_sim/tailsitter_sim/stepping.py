@@ -14,14 +14,15 @@ import math
 
 import numpy as np
 
-from .dynamics import _jit, air_data, forces_moments_into, ned_to_body, rk4_step
+from .dynamics import air_data, forces_moments_into, ned_to_body, rk4_step
+from .jit import exact_jit
 from .params import GRAVITY, MASS
 
 # why ``advance`` returned (Simulator then handles the substep with numpy, see ``advance``)
 DONE, ON_GROUND, CONTACT = 0, 1, 2
 
 
-@_jit
+@exact_jit
 def screen_command(command, delta_min, delta_max):
     """(True, command clipped to [delta_min, delta_max]) if every element is finite, else (False, command).
 
@@ -37,7 +38,7 @@ def screen_command(command, delta_min, delta_max):
     return True, out
 
 
-@_jit
+@exact_jit
 def advance(x, delta, command, lag_gain, air_ned, P, dt, first, substeps, ground_contact, on_ground):
     """Substeps ``first``..``substeps``-1 of one output period in the air, dt (s) each.
 
@@ -64,7 +65,7 @@ def advance(x, delta, command, lag_gain, air_ned, P, dt, first, substeps, ground
     return x, delta, substeps, DONE
 
 
-@_jit
+@exact_jit
 def specific_force(x, delta, air_ned, P, on_ground):
     """True specific force (non-gravitational force / mass), m/s^2, body FRD, as a new (3,) array.
 
@@ -82,7 +83,7 @@ def specific_force(x, delta, air_ned, P, on_ground):
     return out
 
 
-@_jit
+@exact_jit
 def true_air_data(x, air_ned):
     """[Va alpha beta] (m/s, rad, rad) relative to the air moving at ``air_ned``, as a new (3,) array."""
     Va, alpha, beta, _, _, _ = air_data(x, air_ned, np.zeros(3))
