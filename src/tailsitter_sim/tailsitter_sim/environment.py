@@ -97,17 +97,21 @@ class DrydenGust:
             self._Phi.append(math.exp(-a[i] * dt) * np.array([[1.0, 0.0], [dt, 1.0]]))
             self._chol.append(np.linalg.cholesky(_cascade_covariance(a[i], dt)))
             K = self.sigma[i] * math.sqrt(self.L[i] / (math.pi * airspeed))
-            self._out.append(K * np.array([math.sqrt(3.0) * a[i], (1.0 - math.sqrt(3.0)) * a[i] ** 2]))
+            self._out.append((K * np.array([math.sqrt(3.0) * a[i], (1.0 - math.sqrt(3.0)) * a[i] ** 2])).tolist())
             self._x_vw.append(np.linalg.cholesky(_cascade_covariance(a[i], math.inf)) @ rng.standard_normal(2))
         self.gust = self._output()
 
     def sample(self) -> np.ndarray:
         """Advance one period and return the gust [u_g v_g w_g] in m/s, turbulence frame."""
-        self._x_u = self._phi_u * self._x_u + self._scale_u * self.rng.standard_normal()
+        xi = self.rng.standard_normal(5)  # [u, v v, w w]: the same numbers as drawing 1, 2, 2
+        self._x_u = self._phi_u * self._x_u + self._scale_u * float(xi[0])
         for j in range(2):
-            self._x_vw[j] = self._Phi[j] @ self._x_vw[j] + self._chol[j] @ self.rng.standard_normal(2)
+            self._x_vw[j] = self._Phi[j] @ self._x_vw[j] + self._chol[j] @ xi[1 + 2 * j:3 + 2 * j]
         self.gust = self._output()
         return self.gust
 
     def _output(self) -> np.ndarray:
-        return np.array([self._x_u, self._out[0] @ self._x_vw[0], self._out[1] @ self._x_vw[1]])
+        """[u_g v_g w_g] of the filter states, m/s (the 2-element dot products as plain float sums)."""
+        (kv1, kv2), (kw1, kw2) = self._out
+        (v1, v2), (w1, w2) = self._x_vw[0].tolist(), self._x_vw[1].tolist()
+        return np.array([self._x_u, kv1 * v1 + kv2 * v2, kw1 * w1 + kw2 * w2])

@@ -17,8 +17,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from .environment import DrydenGust, turbulence_heading, turbulence_to_ned
-from .frames import (INPUT_NAMES, QUATERNION, as_vector, quaternion_from_rotation_vector, quaternion_multiply,
-                     rotation_body_to_ned, state12_from_x13, x13_from_state12)
+from .frames import INPUT_NAMES, QUATERNION, as_vector, rotation_body_to_ned, state12_from_x13, x13_from_state12
 from . import stepping
 from .plant import Plant
 from .vehicle import Vehicle
@@ -101,6 +100,7 @@ class Simulator:
         self._ground_contact = self.config.ground_contact
         noise = self.config.sensor_noise
         self._noise_enabled = noise.enabled
+        self._state_sigma = np.array([noise.position, noise.velocity, noise.attitude, noise.rates, noise.accel])
         self._air_data_sigma = np.array([noise.airspeed, noise.flow_angle, noise.flow_angle])
         self.reset()
 
@@ -282,16 +282,9 @@ class Simulator:
         if not self._noise_enabled:
             self._measured, self._gyro, self._accel, self._measured_air_data = x.copy(), x[10:13].copy(), accel, air
             return
-        noise = self.config.sensor_noise
-        air += self._air_data_sigma * self._air_data_rng.standard_normal(3)
+        n_air = self._air_data_rng.standard_normal(3)
+        n = self._noise_rng.standard_normal(15)
+        self._measured, self._gyro, self._accel, air = stepping.noisy_measurements(
+            x, accel, air, n, n_air, self._state_sigma, self._air_data_sigma)
         air[1] = math.remainder(air[1], 2.0 * math.pi)
         self._measured_air_data = air
-        n = self._noise_rng.standard_normal(15)
-        measured = x.copy()
-        measured[0:3] += noise.position * n[0:3]
-        measured[3:6] += noise.velocity * n[3:6]
-        measured[QUATERNION] = quaternion_multiply(x[QUATERNION], quaternion_from_rotation_vector(noise.attitude * n[6:9]))
-        measured[10:13] += noise.rates * n[9:12]
-        self._measured = measured
-        self._gyro = measured[10:13].copy()
-        self._accel = accel + noise.accel * n[12:15]

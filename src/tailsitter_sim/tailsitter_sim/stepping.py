@@ -90,3 +90,44 @@ def true_air_data(x, air_ned):
     out = np.empty(3)
     out[0], out[1], out[2] = Va, alpha, beta
     return out
+
+
+@exact_jit
+def noisy_measurements(x, accel, air, n, n_air, sigma_state, sigma_air):
+    """(measured x13, gyro, specific force, air data) with Gaussian noise, new arrays.
+
+    ``n`` are 15 standard normal draws in the fixed order position (NED), velocity (body),
+    attitude (small body rotation), rates (body), specific force (body); ``sigma_state`` their
+    five standard deviations (m, m/s, rad, rad/s, m/s^2). The attitude noise rotates the true
+    quaternion by the rotation vector sigma n (axis * angle, rad): e_meas = e * q(sigma n).
+    ``n_air`` are 3 draws for [Va alpha beta], ``sigma_air`` their deviations (m/s, rad, rad);
+    the caller wraps alpha. Same operations, same order as the numpy code of ``frames``.
+    """
+    position, velocity, attitude, rates, accel_sigma = (sigma_state[0], sigma_state[1], sigma_state[2],
+                                                        sigma_state[3], sigma_state[4])
+    air_meas = np.empty(3)
+    for i in range(3):
+        air_meas[i] = air[i] + sigma_air[i] * n_air[i]
+    measured = x.copy()
+    for i in range(3):
+        measured[i] = x[i] + position * n[i]
+        measured[3 + i] = x[3 + i] + velocity * n[3 + i]
+        measured[10 + i] = x[10 + i] + rates * n[9 + i]
+    # quaternion of the rotation vector (frames.quaternion_from_rotation_vector)
+    r0, r1, r2 = attitude * n[6], attitude * n[7], attitude * n[8]
+    angle = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+    if angle < 1e-12:  # [1, r/2] has norm 1.0 to the last bit here
+        b0, b1, b2, b3 = 1.0, 0.5 * r0, 0.5 * r1, 0.5 * r2
+    else:
+        s = math.sin(angle / 2)
+        b0, b1, b2, b3 = math.cos(angle / 2), s * r0 / angle, s * r1 / angle, s * r2 / angle
+    # e * q (frames.quaternion_multiply)
+    a0, a1, a2, a3 = x[6], x[7], x[8], x[9]
+    measured[6] = a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3
+    measured[7] = a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2
+    measured[8] = a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1
+    measured[9] = a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0
+    accel_meas = np.empty(3)
+    for i in range(3):
+        accel_meas[i] = accel[i] + accel_sigma * n[12 + i]
+    return measured, measured[10:13].copy(), accel_meas, air_meas
