@@ -1,0 +1,45 @@
+"""The compiled hot-path kernels agree bit for bit with the numpy code they replace, edge cases included."""
+import math
+
+import numpy as np
+
+from tailsitter_sim import Plant, stepping
+from tailsitter_sim.frames import quaternion_from_rotation_vector, quaternion_multiply
+
+
+def test_screen_command_clips_like_numpy_and_rejects_non_finite():
+    plant = Plant("vbat")
+    rng = np.random.default_rng(0)
+    edges = [[-0.0, -0.0, -0.0, -0.0], [0.0, 0.0, 0.0, 0.0], list(plant.delta_min), list(plant.delta_max),
+             [1e300, -1e300, 2.0, -2.0]]
+    for command in edges + list(rng.normal(0.0, 0.6, (500, 4))):
+        command = np.asarray(command, dtype=float)
+        finite, clipped = stepping.screen_command(command, plant.delta_min, plant.delta_max)
+        expected = np.clip(command, plant.delta_min, plant.delta_max)
+        assert finite and clipped.tobytes() == expected.tobytes()  # tobytes: -0.0 differs from 0.0
+    for bad in ([math.nan, 0, 0, 0], [0, 0, math.inf, 0], [0, 0, 0, -math.inf]):
+        finite, _ = stepping.screen_command(np.array(bad, dtype=float), plant.delta_min, plant.delta_max)
+        assert not finite
+
+
+def test_noisy_measurements_match_the_frames_functions_for_large_tiny_and_zero_attitude_noise():
+    rng = np.random.default_rng(1)
+    for attitude in (0.002, 1e-14, 0.0):
+        sigma_state = np.array([0.02, 0.05, attitude, 0.002, 0.05])
+        sigma_air = np.array([0.2, 0.02, 0.02])
+        for _ in range(50):
+            q = rng.standard_normal(4)
+            x = np.concatenate((rng.standard_normal(6), q / np.linalg.norm(q), rng.standard_normal(3)))
+            accel, air, n, n_air = rng.standard_normal(3), rng.standard_normal(3), rng.standard_normal(15), \
+                rng.standard_normal(3)
+            measured, gyro, accel_m, air_m = stepping.noisy_measurements(x, accel, air, n, n_air, sigma_state,
+                                                                         sigma_air)
+            expected = x.copy()
+            expected[0:3] += sigma_state[0] * n[0:3]
+            expected[3:6] += sigma_state[1] * n[3:6]
+            expected[6:10] = quaternion_multiply(x[6:10], quaternion_from_rotation_vector(attitude * n[6:9]))
+            expected[10:13] += sigma_state[3] * n[9:12]
+            assert measured.tobytes() == expected.tobytes()
+            assert gyro.tobytes() == expected[10:13].tobytes()
+            assert accel_m.tobytes() == (accel + sigma_state[4] * n[12:15]).tobytes()
+            assert air_m.tobytes() == (air + sigma_air * n_air).tobytes()
