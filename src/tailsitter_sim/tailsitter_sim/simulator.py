@@ -277,8 +277,7 @@ class Simulator:
         """Draw this step's sensor noise (fixed order: position, velocity, attitude, rates, accel;
         the air data [Va alpha beta] from its own stream)."""
         x = self.x13
-        accel = self.specific_force()
-        air = self.air_data()
+        accel, air = stepping.true_sensors(x, self.delta, self._air_ned, self._params, self.on_ground)
         if not self._noise_enabled:
             self._measured, self._gyro, self._accel, self._measured_air_data = x.copy(), x[10:13].copy(), accel, air
             return

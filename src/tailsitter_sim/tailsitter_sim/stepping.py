@@ -92,6 +92,13 @@ def true_air_data(x, air_ned):
     return out
 
 
+
+@exact_jit
+def true_sensors(x, delta, air_ned, P, on_ground):
+    """(``specific_force``, ``true_air_data``) in one call: what ``Simulator`` measures each step."""
+    return specific_force(x, delta, air_ned, P, on_ground), true_air_data(x, air_ned)
+
+
 @exact_jit
 def noisy_measurements(x, accel, air, n, n_air, sigma_state, sigma_air):
     """(measured x13, gyro, specific force, air data) with Gaussian noise, new arrays.
