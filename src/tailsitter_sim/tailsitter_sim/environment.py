@@ -106,7 +106,8 @@ class DrydenGust:
         xi = self.rng.standard_normal(5)  # [u, v v, w w]: the same numbers as drawing 1, 2, 2
         self._x_u = self._phi_u * self._x_u + self._scale_u * float(xi[0])
         for j in range(2):
-            self._x_vw[j] = self._Phi[j] @ self._x_vw[j] + self._chol[j] @ xi[1 + 2 * j:3 + 2 * j]
+            # ndarray.dot: the BLAS gemv of @, same bits, half its call overhead
+            self._x_vw[j] = self._Phi[j].dot(self._x_vw[j]) + self._chol[j].dot(xi[1 + 2 * j:3 + 2 * j])
         self.gust = self._output()
         return self.gust
 

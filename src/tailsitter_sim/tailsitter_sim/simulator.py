@@ -215,7 +215,7 @@ class Simulator:
 
     def _set_gust(self, gust_turbulence_frame: np.ndarray) -> None:
         """Hold a new gust sample (turbulence frame) as ``gust_ned`` and the total wind ``_air_ned``."""
-        self.gust_ned = self._turbulence_to_ned @ gust_turbulence_frame
+        self.gust_ned = self._turbulence_to_ned.dot(gust_turbulence_frame)  # the gemv of @, less overhead
         self._air_ned = self._wind_ned + self.gust_ned
 
     def _advance(self) -> list[Event]:
