@@ -5,7 +5,8 @@ measured air data, IMU reading, gust and event of the cases below is hashed and 
 the digest recorded from the code of commit d0fd84c (before the hot-path optimisation). It
 guards refactorings and speed-ups of ``Simulator`` against any change of the floating-point
 results. Update DIGEST only when the physics, the noise model or the event contents change on
-purpose, and say so in the commit message.
+purpose, and say so in the commit message. Some products (ground contact, gust rotation and
+filters) are numpy's OpenBLAS gemv, so the digest is that of this machine's OpenBLAS kernel.
 """
 import hashlib
 import math
