@@ -25,6 +25,7 @@ import os
 import signal
 import struct
 import sys
+import time
 from collections.abc import Callable, Sequence
 from functools import lru_cache
 
@@ -49,6 +50,7 @@ from . import topics
 from .frames import INPUT_NAMES, STATE_NAMES
 
 NS_PER_S = 1_000_000_000
+FINISH_ACK_TIMEOUT_S = 1.5  # wall s a stopping node waits for lagging readers (< bringup's SIGINT timeout)
 GAIN_NAMES = ("kp", "ki", "kd")
 
 _RELIABILITY = {"reliable": ReliabilityPolicy.RELIABLE, "best_effort": ReliabilityPolicy.BEST_EFFORT}
@@ -107,6 +109,21 @@ def step_time(stamp_ns: int, rate_hz: float) -> float:
 
 def duration(seconds: float) -> Duration:
     return Duration(nanoseconds=int(seconds * NS_PER_S))
+
+
+def wait_for_acks(publishers, timeout_s: float) -> list[str]:
+    """Wait until every reliable reader has acknowledged each publisher's samples, within one
+    overall deadline of ``timeout_s`` (wall s); return the topics still unacknowledged.
+
+    A node must not destroy a publisher while a reader lags (a recorder stalled by load):
+    the samples the reader has not taken yet would be lost with the writer's history.
+    """
+    deadline = time.monotonic() + timeout_s
+    pending = []
+    for pub in publishers:
+        if not pub.wait_for_all_acked(duration(max(0.0, deadline - time.monotonic()))):
+            pending.append(pub.topic_name)
+    return pending
 
 
 def steady_clock() -> RosClock:
@@ -472,7 +489,9 @@ class GraphNode(Node):
 
     def finish(self, executor) -> None:
         """Called after spinning stops (signal or :attr:`finished`), with the executor still
-        usable for a last drain; release resources here."""
+        usable for a last drain; release resources here. The default lets a lagging reader
+        take this node's last samples (up to FINISH_ACK_TIMEOUT_S)."""
+        wait_for_acks(list(self.publishers), FINISH_ACK_TIMEOUT_S)
 
     def end(self, code: int) -> None:
         if not self.finished.done():
