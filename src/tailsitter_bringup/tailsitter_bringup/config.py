@@ -23,7 +23,7 @@ from tailsitter_awpid.config import ControllerConfig
 from tailsitter_sim import SimConfig
 from tailsitter_sim.frames import STATE_NAMES, x13_from_state12
 from tailsitter_wnn_id.excitation import ExcitationConfig
-from tailsitter_wnn_id.factory import CONFIG_MODELS
+from tailsitter_wnn_id.factory import identifier_configs
 
 PHASES = ("identification", "takeoff", "cruise", "landing")
 
@@ -86,15 +86,7 @@ class IdentifiersConfig(StrictModel):
     @field_validator("run")
     @classmethod
     def _validate_each(cls, run: dict[str, Any]) -> dict[str, Any]:
-        out = {}
-        for name, fields in run.items():
-            if name not in CONFIG_MODELS:
-                raise ValueError(f"run.{name}: unknown identifier, expected one of {sorted(CONFIG_MODELS)}")
-            try:
-                out[name] = CONFIG_MODELS[name].model_validate(fields or {})
-            except ValidationError as err:
-                raise ValueError(f"run.{name}: {_describe(err)}") from None
-        return out
+        return identifier_configs(run, "run")
 
     @model_validator(mode="after")
     def _drive_runs(self) -> "IdentifiersConfig":

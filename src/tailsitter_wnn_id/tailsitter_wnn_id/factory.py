@@ -23,7 +23,9 @@ def identifier_configs(section: dict, prefix: str = "identifiers") -> dict:
         try:
             configs[name] = CONFIG_MODELS[name].model_validate(fields or {})
         except ValidationError as err:
-            raise ValueError(f"{prefix}.{name}: {err}") from None
+            raise ValueError("; ".join(
+                f"{'.'.join([prefix, name, *map(str, e['loc'])])}: {e['msg']}" for e in err.errors()
+            )) from None
     return configs
 
 
@@ -44,10 +46,3 @@ def make_identifier(name: str, config=None, seed: int = 0) -> OnlineIdentifier:
     identifier = WNNIdentifier(config, seed) if isinstance(config, WNNConfig) else RLSIdentifier(config)
     identifier.name = name
     return identifier
-
-
-# The fields in which the variant's defaults differ from the paper network's (kept for callers
-# that merge them into a dict; CONFIG_MODELS["wnn_sp"] already applies them).
-WNN_SP_DEFAULTS = {
-    key: value for key, value in WNNSPConfig().model_dump().items() if value != WNNConfig().model_dump()[key]
-}
