@@ -23,7 +23,7 @@ from tailsitter_awpid import Controller
 from tailsitter_sim import Simulator, trim_hover, trim_level
 from tailsitter_sim.frames import state12_from_x13
 from tailsitter_wnn_id.excitation import excitation_command
-from tailsitter_wnn_id.factory import make_identifier
+from tailsitter_wnn_id.factory import IdentifierBank
 
 from .config import PhaseConfig
 from .metrics import FlightRecord, compute_metrics
@@ -54,7 +54,7 @@ def fly(cfg: PhaseConfig, seed: int) -> FlightRecord:
     u_prev = initial_command(cfg, sim)
     sim.reset(cfg.initial_state.x13(), u_prev)
     u_trim = u_prev.copy()
-    identifiers = {name: make_identifier(name, conf, seed) for name, conf in cfg.identifiers.run.items()}
+    identifiers = IdentifierBank(cfg.identifiers.run, seed)
     drive = cfg.identifiers.drive
     controller = Controller(cfg.controller, u_prev) if cfg.controller is not None else None
     n = int(round(cfg.duration_s * cfg.sim.rate_hz))
@@ -63,9 +63,8 @@ def fly(cfg: PhaseConfig, seed: int) -> FlightRecord:
     commands, Va = np.empty((n, 4)), np.empty(n)
     reference = np.empty((n, 13)) if controller else None
     gains = np.empty((n, 4, 3)) if controller else None
-    estimates = {name: np.empty((n, 12)) for name in identifiers}
+    estimates = {name: np.empty((n, 12)) for name in identifiers.identifiers}
     events: list[tuple[float, str]] = []
-    diverged: set[str] = set()
     k = 0
     for k in range(n):
         t[k] = sim.t
@@ -74,14 +73,11 @@ def fly(cfg: PhaseConfig, seed: int) -> FlightRecord:
         air = sim.measured_air_data()
         Va[k] = sim.air_data()[0]  # true airspeed for the metrics
         y = state12_from_x13(x)
-        for name, identifier in identifiers.items():
-            est = identifier.update(u_prev, y)
+        outputs = identifiers.update(u_prev, y)
+        for name, est in outputs.items():
             estimates[name][k] = est.y_hat
-            if identifier.guard_trips and name not in diverged:  # first guard trip; the count is in metrics
-                diverged.add(name)
-                events.append((float(t[k]), f"divergence:{name}"))
-            if name == drive:
-                sensitivity = est.sensitivity
+        sensitivity = outputs[drive].sensitivity
+        events.extend((float(t[k]), kind) for kind in identifiers.new_events())  # first guard trips
         if controller is not None:
             out = controller.step(t[k], x, sensitivity, air)
             command = out.command
@@ -100,7 +96,7 @@ def fly(cfg: PhaseConfig, seed: int) -> FlightRecord:
         reference=None if reference is None else reference[:m],
         gains=None if gains is None else gains[:m],
         estimates={name: est[:m] for name, est in estimates.items()}, events=events,
-        identifier_counters={name: dict(identifier.counters) for name, identifier in identifiers.items()},
+        identifier_counters=identifiers.counters(),
     )
 
 

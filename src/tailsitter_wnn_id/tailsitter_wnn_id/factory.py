@@ -46,3 +46,33 @@ def make_identifier(name: str, config=None, seed: int = 0) -> OnlineIdentifier:
     identifier = WNNIdentifier(config, seed) if isinstance(config, WNNConfig) else RLSIdentifier(config)
     identifier.name = name
     return identifier
+
+
+class IdentifierBank:
+    """Every identifier of a phase, updated together in the order of ``configs``: the one
+    object the in-process runner and the wnn_id node both drive, so their outputs and events
+    agree (the node gets its names from ROS parameters, sorted; the runner in phase-file order).
+
+    ``configs`` is ``{name: config}`` (as :func:`identifier_configs` returns); ``update``
+    returns ``{name: IdentifierOutput}``; ``new_events`` the ``divergence:<name>`` of each
+    identifier whose guard tripped for the first time since the last call.
+    """
+
+    def __init__(self, configs: dict, seed: int = 0) -> None:
+        self.identifiers = {name: make_identifier(name, config, seed) for name, config in configs.items()}
+        self._diverged: set[str] = set()
+
+    def update(self, u_prev, y) -> dict:
+        return {name: identifier.update(u_prev, y) for name, identifier in self.identifiers.items()}
+
+    def new_events(self) -> list[str]:
+        events = []
+        for name, identifier in self.identifiers.items():
+            if identifier.guard_trips and name not in self._diverged:
+                self._diverged.add(name)
+                events.append(f"divergence:{name}")
+        return events
+
+    def counters(self) -> dict[str, dict[str, int]]:
+        """{name: {updates, guard_trips, rejected_inputs}}."""
+        return {name: dict(identifier.counters) for name, identifier in self.identifiers.items()}

@@ -61,7 +61,7 @@ class IdentifiersCore:
     def __init__(self, node: ros_io.GraphNode) -> None:
         from tailsitter_sim.ros_params import declare_section
 
-        from .factory import CONFIG_MODELS, make_identifier
+        from .factory import CONFIG_MODELS, IdentifierBank
         seed = int(node.param("seed", 0))
         self.drive = node.required_param("identifiers.drive")
         names = sorted({key.split(".")[0] for key in node.get_parameters_by_prefix("identifiers.run")})
@@ -69,32 +69,14 @@ class IdentifiersCore:
         if unknown or self.drive not in names:
             raise ValueError(f"identifiers.run: {names} must name known identifiers "
                              f"{sorted(CONFIG_MODELS)} and include drive {self.drive!r}")
-        self.identifiers = {
-            name: make_identifier(name, declare_section(node, f"identifiers.run.{name}",
-                                                        CONFIG_MODELS[name]), seed)
-            for name in names}
+        self.bank = IdentifierBank(
+            {name: declare_section(node, f"identifiers.run.{name}", CONFIG_MODELS[name]) for name in names},
+            seed)
         self.initial_command = np.array(node.required_param("initial_command"), dtype=np.float64)
-        self._diverged: set[str] = set()
-
-    def update(self, u_prev: np.ndarray, y12: np.ndarray) -> dict:
-        return {name: identifier.update(u_prev, y12)
-                for name, identifier in self.identifiers.items()}
-
-    def counters(self) -> dict[str, dict[str, int]]:
-        return {name: dict(identifier.counters) for name, identifier in self.identifiers.items()}
+        self.update, self.counters, self.new_events = self.bank.update, self.bank.counters, self.bank.new_events
 
     def warm_up(self) -> None:
-        for identifier in self.identifiers.values():
-            copy.deepcopy(identifier).update(self.initial_command, np.zeros(12))
-
-    def new_events(self) -> list[str]:
-        """``divergence:<name>`` at an identifier's first guard trip (as the runner records)."""
-        events = []
-        for name, identifier in self.identifiers.items():
-            if identifier.guard_trips and name not in self._diverged:
-                self._diverged.add(name)
-                events.append(f"divergence:{name}")
-        return events
+        copy.deepcopy(self.bank).update(self.initial_command, np.zeros(12))
 
 
 class WnnIdNode(ros_io.GraphNode):
