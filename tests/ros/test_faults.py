@@ -104,15 +104,11 @@ def test_nan_command_is_rejected_reported_and_the_flight_goes_on(tmp_path, bring
     assert '"rejected_inputs": 3' in metrics
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "known intermittent loss, open in issue 5: after a 2 s SIGSTOP of the recorder, about half "
-    "of the runs lose 650-913 samples of one or more topics (sim's or awpid's) although every "
-    "history is keep-last 5000 and the sim waits for acknowledgements; the run then fails "
-    "loudly naming the topics (asserted below when it does not lose)"))
 def test_stalled_recorder_catches_up_without_losing_a_step(tmp_path, bringup):
-    """The recorder stopped for 2 s while the lockstep graph runs on (over 1000 steps at
-    full speed, what the old keep-last 1000 histories lost): every step is recorded; a
-    recording that loses one fails the run naming the topics instead."""
+    """The recorder frozen for 2 s (SIGSTOP, every thread, DDS's included) while the
+    lockstep graph runs on: every step is recorded. Before fastdds_profile.xml, Fast DDS's
+    1 s shared-memory health check cut the recorder off from a whole writer process on
+    about half of the runs (650-1059 samples of its topics lost)."""
     run = bringup(tmp_path / "run", "--phase", "cruise", "--duration", "15")
     run.wait_for_log("sim", "progress")
     recorder = run.node_pids()[topics.RECORDER]

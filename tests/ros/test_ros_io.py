@@ -173,3 +173,26 @@ def test_multiarray_cdr_equals_rclpy_bit_for_bit():
         ros_io.array_from_multiarray_cdr(gains, ros_io.SENSITIVITY_AXES)
     with pytest.raises(ValueError, match="does not match"):
         ros_io.multiarray_cdr(np.zeros(3), ros_io.ERROR_AXES)
+
+
+class _Unacked:
+    """A publisher whose reader never acknowledges (``wait_for_all_acked`` always times out)."""
+
+    topic_name = "/never_acked"
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def wait_for_all_acked(self, timeout):
+        self.calls += 1
+        return False
+
+
+def test_wait_for_acks_polls_until_the_deadline_or_give_up():
+    pub = _Unacked()
+    assert ros_io.wait_for_acks([pub], 0.35) == ["/never_acked"]
+    assert pub.calls >= 3  # in ACK_POLL_S slices, not one blocking call
+    flags = iter([False, False, True])
+    quick = _Unacked()
+    assert ros_io.wait_for_acks([quick], 60.0, lambda: next(flags)) == ["/never_acked"]
+    assert quick.calls == 2  # gave up at the third poll, long before the deadline

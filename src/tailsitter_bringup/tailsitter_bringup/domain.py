@@ -3,7 +3,9 @@
 The domain is reserved with an exclusive ``flock`` on a file per domain (released when the
 run ends, also when it is killed). Bringup uses domains 1..100; the test suite's conftest uses
 120..219, so a test run and a user's run never share one either. Discovery is localhost-only
-(``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``) for every graph bringup starts.
+(``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``) for every graph bringup starts, and Fast DDS
+reads ``fastdds_profile.xml`` (a shared-memory transport that survives a stalled recorder;
+the file says why) unless ``FASTDDS_DEFAULT_PROFILES_FILE`` is already set.
 """
 from __future__ import annotations
 
@@ -11,10 +13,12 @@ import fcntl
 import os
 import tempfile
 from dataclasses import dataclass
+from pathlib import Path
 from typing import IO
 
 FIRST_DOMAIN, LAST_DOMAIN = 1, 100
 LOCK_DIR = os.path.join(tempfile.gettempdir(), "tailsitter-bringup-domains")
+FASTDDS_PROFILE = str(Path(__file__).with_name("fastdds_profile.xml"))
 MAX_DOMAIN_ID = 232  # the largest id the DDS port mapping allows on Linux
 
 
@@ -61,8 +65,10 @@ def reserve_domain(requested: int | None = None) -> DomainReservation:
 
 
 def graph_environment(domain_id: int, base: dict[str, str] | None = None) -> dict[str, str]:
-    """Environment for the node processes: the domain, localhost-only discovery."""
+    """Environment for the node processes: the domain, localhost-only discovery, the
+    project's Fast DDS profile (unless the caller's environment names its own)."""
     env = dict(os.environ if base is None else base)
+    env.setdefault("FASTDDS_DEFAULT_PROFILES_FILE", FASTDDS_PROFILE)
     env["ROS_DOMAIN_ID"] = str(domain_id)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env.pop("ROS_STATIC_PEERS", None)

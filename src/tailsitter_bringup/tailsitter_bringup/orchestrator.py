@@ -37,7 +37,7 @@ from .bagread import BagError, flight_record, lost_messages, read_run
 from .config import PhaseConfig
 from .domain import graph_environment, reserve_domain
 from .metrics import FlightRecord, compute_metrics, write_metrics
-from .processes import NodeProcess, stop_all
+from .processes import SIGINT_TIMEOUT_S, NodeProcess, stop_all
 from .runner import initial_command
 
 MODULES = {
@@ -47,7 +47,7 @@ MODULES = {
     topics.AWPID: "tailsitter_awpid.node",
 }
 START_ORDER = (topics.RECORDER, topics.SIM, topics.WNN_ID, topics.AWPID)
-STOP_ORDER = (topics.SIM, topics.AWPID, topics.WNN_ID, topics.RECORDER)
+WRITERS = (topics.SIM, topics.AWPID, topics.WNN_ID)  # stopped first; the recorder after them
 STARTUP_TIMEOUT_S = 60.0  # process start + discovery + matching, wall
 POLL_S = 0.05
 EXIT_OK, EXIT_FAILED, EXIT_CONFIG, EXIT_INTERRUPTED = 0, 1, 2, 130
@@ -169,7 +169,7 @@ def run_graph(cfg: PhaseConfig, *, out_dir: str | Path, seed: int = 0, realtime:
                 f"{n} (pid {p.pid})" for n, p in processes.items()) + "\n")
         code, error = _watch(processes, progress, interrupted)
     finally:
-        stop_all([processes[n] for n in STOP_ORDER if n in processes])
+        _stop_graph(processes, graceful=code == EXIT_OK)
         reservation.release()
         for signum, handler in previous.items():
             signal.signal(signum, handler)
@@ -199,6 +199,22 @@ def run_graph(cfg: PhaseConfig, *, out_dir: str | Path, seed: int = 0, realtime:
         if code == EXIT_OK and metrics["verdict"] != "success":
             result.exit_code = EXIT_FAILED
     return result
+
+
+def _stop_graph(processes: dict[str, NodeProcess], *, graceful: bool) -> None:
+    """Stop the writers, then the recorder, so that it outlives every writer it lags behind.
+
+    A SIGINTed node waits for its readers' acknowledgements before it destroys its
+    publishers (``topics.FINISH_ACK_TIMEOUT_S``): a recorder that fell behind (stalled by
+    load) gets the reliable repair of what it missed, which takes seconds, instead of losing
+    it and every later sample with the writer. After a phase that ended normally the writers
+    get that whole wait (``graceful``); on Ctrl-C or a failure, SIGINT_TIMEOUT_S, then SIGTERM
+    (which ends the wait) keeps the stop within a few seconds.
+    """
+    writers = [processes[n] for n in WRITERS if n in processes]
+    sigint_timeout_s = topics.FINISH_ACK_TIMEOUT_S + 1.0 if graceful else SIGINT_TIMEOUT_S
+    stop_all(writers, sigint_timeout_s=sigint_timeout_s)
+    stop_all([processes[n] for n in (topics.RECORDER,) if n in processes])
 
 
 def _watch(processes: dict[str, NodeProcess], progress: _Progress,

@@ -43,7 +43,6 @@ from .frames import QUATERNION, euler_from_quaternion
 
 PROGRESS_PERIOD_S = 1.0
 ACK_TIMEOUT_S = 2.0
-PHASE_END_ACK_TIMEOUT_S = 10.0  # wall s for a lagging recorder to take the last samples
 
 
 class SimCore(Protocol):
@@ -283,10 +282,11 @@ class SimNode(ros_io.GraphNode):
     def _exit(self) -> None:
         if self.finished.done():
             return
-        pending = ros_io.wait_for_acks([*self._pub.values(), self._events], PHASE_END_ACK_TIMEOUT_S)
+        pending = ros_io.wait_for_acks([*self._pub.values(), self._events],
+                                       topics.FINISH_ACK_TIMEOUT_S, lambda: self.hurry)
         if pending:  # a reader (the recorder) still lags: the run's check names what it lost
-            print(f"sim: not acknowledged within {PHASE_END_ACK_TIMEOUT_S} s: {', '.join(pending)}",
-                  file=sys.stderr, flush=True)
+            print(f"sim: not acknowledged within {topics.FINISH_ACK_TIMEOUT_S} s: "
+                  f"{', '.join(pending)}", file=sys.stderr, flush=True)
         print("result " + json.dumps(self._ending), flush=True)
         self.end(self._exit_code)
 

@@ -50,7 +50,7 @@ from . import topics
 from .frames import INPUT_NAMES, STATE_NAMES
 
 NS_PER_S = 1_000_000_000
-FINISH_ACK_TIMEOUT_S = 1.5  # wall s a stopping node waits for lagging readers (< bringup's SIGINT timeout)
+ACK_POLL_S = 0.1
 GAIN_NAMES = ("kp", "ki", "kd")
 
 _RELIABILITY = {"reliable": ReliabilityPolicy.RELIABLE, "best_effort": ReliabilityPolicy.BEST_EFFORT}
@@ -111,19 +111,25 @@ def duration(seconds: float) -> Duration:
     return Duration(nanoseconds=int(seconds * NS_PER_S))
 
 
-def wait_for_acks(publishers, timeout_s: float) -> list[str]:
+def wait_for_acks(publishers, timeout_s: float,
+                  give_up: Callable[[], bool] = lambda: False) -> list[str]:
     """Wait until every reliable reader has acknowledged each publisher's samples, within one
-    overall deadline of ``timeout_s`` (wall s); return the topics still unacknowledged.
+    overall deadline of ``timeout_s`` (wall s) or until ``give_up()`` (polled every
+    ACK_POLL_S); return the topics still unacknowledged.
 
     A node must not destroy a publisher while a reader lags (a recorder stalled by load):
-    the samples the reader has not taken yet would be lost with the writer's history.
+    the samples the reader has not received yet would be lost with the writer's history, and
+    with them every later sample, which a reliable reader holds back until the gap is repaired.
     """
     deadline = time.monotonic() + timeout_s
-    pending = []
-    for pub in publishers:
-        if not pub.wait_for_all_acked(duration(max(0.0, deadline - time.monotonic()))):
-            pending.append(pub.topic_name)
-    return pending
+    pending = list(publishers)
+    while pending and not give_up():
+        left = deadline - time.monotonic()
+        if left <= 0.0:
+            break
+        slice_s = duration(min(ACK_POLL_S, left))
+        pending = [pub for pub in pending if not pub.wait_for_all_acked(slice_s)]
+    return [pub.topic_name for pub in pending]
 
 
 def steady_clock() -> RosClock:
@@ -405,6 +411,7 @@ class GraphNode(Node):
         self.finished = Future()
         self.rejected_inputs = 0
         self.ready = False
+        self.hurry = False  # set by SIGTERM (or a second signal): finish without waiting
         self._endpoints: dict[tuple[str, str], object] = {}
         self._events = self.publisher(topics.EVENTS)
         self._ready_timer = None
@@ -490,8 +497,9 @@ class GraphNode(Node):
     def finish(self, executor) -> None:
         """Called after spinning stops (signal or :attr:`finished`), with the executor still
         usable for a last drain; release resources here. The default lets a lagging reader
-        take this node's last samples (up to FINISH_ACK_TIMEOUT_S)."""
-        wait_for_acks(list(self.publishers), FINISH_ACK_TIMEOUT_S)
+        take this node's last samples (up to ``topics.FINISH_ACK_TIMEOUT_S``, unless
+        :attr:`hurry`)."""
+        wait_for_acks(list(self.publishers), topics.FINISH_ACK_TIMEOUT_S, lambda: self.hurry)
 
     def end(self, code: int) -> None:
         if not self.finished.done():
@@ -506,13 +514,17 @@ def run(node_factory: Callable[[], GraphNode], args: list[str] | None = None) ->
 
     rclpy's own signal handlers are disabled so that a signal only sets a flag: the node's
     :meth:`GraphNode.finish` still runs with a live context (the recorder drains and closes
-    its bag) and the process exits without a traceback (code 0 on a signal).
+    its bag) and the process exits without a traceback (code 0 on a signal). SIGINT asks for
+    a graceful finish (lagging readers may catch up); SIGTERM, or a second signal, sets
+    :attr:`GraphNode.hurry` and ends that wait.
     """
     rclpy.init(args=args if args is not None else sys.argv,
                signal_handler_options=SignalHandlerOptions.NO)
-    stop = {"signal": None}
+    stop = {"signal": None, "node": None}
 
     def on_signal(signum, _frame):
+        if stop["node"] is not None and (signum == signal.SIGTERM or stop["signal"] is not None):
+            stop["node"].hurry = True
         stop["signal"] = signum
 
     for signum in (signal.SIGINT, signal.SIGTERM):
@@ -520,7 +532,7 @@ def run(node_factory: Callable[[], GraphNode], args: list[str] | None = None) ->
     node = None
     try:
         try:
-            node = node_factory()
+            node = stop["node"] = node_factory()
         except ValueError as exc:  # bad parameters: pydantic's message names the key
             print(f"configuration error: {exc}", file=sys.stderr, flush=True)
             return 2

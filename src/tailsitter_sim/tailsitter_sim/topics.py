@@ -42,6 +42,13 @@ DATA_QOS = Qos(reliability="reliable", durability="volatile", history="keep_last
 # Events are rare and a late joiner (a `ros2 topic echo` started after the phase began, the
 # sim waiting for the other nodes' "ready") must still see them.
 EVENTS_QOS = Qos(reliability="reliable", durability="transient_local", history="keep_last", depth=100)
+# Wall s a node that stops (SIGINT, or the sim at the end of the phase) waits for every
+# reader's acknowledgement before it destroys its publishers. A reader stalled for 2 s (the
+# recorder under load) misses samples, and a reliable reader delivers nothing of that writer
+# past the gap until the writer repairs it, which takes seconds of heartbeats: a writer that
+# exits earlier loses the gap and everything after it (measured: 650-1059 samples of a
+# topic, about half the runs, with 1.5 s). Bringup stops the recorder only after the writers.
+FINISH_ACK_TIMEOUT_S = 10.0
 
 
 @dataclass(frozen=True)
