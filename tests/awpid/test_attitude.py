@@ -71,7 +71,7 @@ def test_cruise_stall_limiter_caps_the_pitch_reference():
     from tailsitter_bringup.config import load_phase
 
     cfg = load_phase("cruise").controller.guidance
-    guidance = CruiseHoldGuidance(cfg)
+    guidance = CruiseHoldGuidance(cfg, 0.01)
     Va = cfg.airspeed_mps
     guidance.reference(0.0, (0.0, 0.0, -10.0), (Va, 0.0, 0.0), tuple(quaternion_from_euler(0, 0, 0)), Va, 0.0)
     # nose 0.1 rad up and level over ground, but the vane reads alpha 0.3 rad (an updraft):
@@ -91,7 +91,7 @@ def test_cruise_airspeed_deficit_lowers_the_pitch_reference():
     level = tuple(quaternion_from_euler(0, 0, 0))
     pitch = []
     for Va in (cfg.airspeed_mps, cfg.airspeed_mps - 0.5):
-        guidance = CruiseHoldGuidance(cfg)
+        guidance = CruiseHoldGuidance(cfg, 0.01)
         ref = guidance.reference(0.0, (0.0, 0.0, -10.0), (cfg.airspeed_mps, 0.0, 0.0), level, Va, 0.0)
         pitch.append(euler_from_quaternion(ref.e)[1])
     assert pitch[1] - pitch[0] == pytest.approx(-0.5 * cfg.kp_Va)
@@ -102,3 +102,48 @@ def test_scalar_euler_quaternion_matches_the_sims():
 
     for angles in [(0.0, 0.0, 0.0), (0.1, -0.2, 0.3), (0.0, math.pi / 2, 0.7), (-1.0, 0.4, -2.5)]:
         np.testing.assert_allclose(from_euler(*angles), quaternion_from_euler(*angles), rtol=0, atol=1e-15)
+
+
+def test_cruise_pitch_offset_is_low_passed():
+    from tailsitter_awpid.guidance import CruiseHoldGuidance
+    from tailsitter_bringup.config import load_phase
+
+    cfg = load_phase("cruise").controller.guidance
+    assert cfg.pitch_filter_s > 0
+    Va, level = cfg.airspeed_mps, tuple(quaternion_from_euler(0, 0, 0))
+    guidance = CruiseHoldGuidance(cfg, 0.01)
+    guidance.reference(0.0, (0.0, 0.0, -10.0), (Va, 0.0, 0.0), level, Va, 0.0)  # on the reference: offset 0
+    ref = guidance.reference(0.01, (0.0, 0.0, -9.0), (Va, 0.0, 0.0), level, Va, 0.0)  # 1 m low
+    gain = 0.01 / (cfg.pitch_filter_s + 0.01)
+    assert euler_from_quaternion(ref.e)[1] == pytest.approx(cfg.theta_trim_rad + gain * cfg.kp_h)
+
+
+def test_hover_heading_turns_the_belly_toward_the_demand_line_at_a_bounded_rate():
+    from tailsitter_awpid.guidance import steer_heading
+
+    outer = HoverOuterLoop(kp_pos=1.0, kd_pos=0.0, max_tilt_rad=0.3, heading_rate_rps=1.0,
+                           heading_steer_accel_mps2=0.5)
+    dt = 0.01
+    # demand toward the east, belly north: turn +dt * rate toward +90 deg
+    assert steer_heading(outer, 0.0, (0.0, 2.0), dt) == pytest.approx(0.01)
+    # demand toward the south-east (135 deg): the belly's line is nearer at -45 deg -> turn negative
+    assert steer_heading(outer, 0.0, (-1.0, 1.0), dt) == pytest.approx(-0.01)
+    # already on the line (facing away from the demand is as good): no turn beyond the error
+    assert steer_heading(outer, math.pi / 2, (0.0, -2.0), dt) == pytest.approx(math.pi / 2)
+    assert steer_heading(outer, 0.0, (2.0, 0.004), dt) == pytest.approx(math.atan2(0.004, 2.0))  # small: all of it
+    # below the threshold the heading holds
+    assert steer_heading(outer, 0.3, (0.0, 0.4), dt) == 0.3
+
+
+def test_fixed_heading_without_a_steering_rate():
+    from tailsitter_awpid.config import LandingGuidance
+    from tailsitter_awpid.guidance import HoverGuidance
+
+    outer = HoverOuterLoop(kp_pos=4.0, kd_pos=3.5, max_tilt_rad=0.4)
+    cfg = LandingGuidance(kind="landing", descent_rate_mps=0.5, flare_altitude_m=3.0, touchdown_rate_mps=0.3,
+                          climb_accel_mps2=3.0, motor_cut_altitude_m=0.0, motor_cut_confirm_steps=5, outer=outer)
+    guidance = HoverGuidance(cfg, 9.81, 0.01)
+    e = upright(0.0)
+    for k in range(50):  # 5 m east of the hold point: a large demand toward the west
+        guidance.reference(0.01 * k, (0.0, 5.0 if k else 0.0, -30.0), (0.0, 0.0, 0.0), e, 0.0, 0.0)
+    assert guidance.heading == 0.0

@@ -85,3 +85,45 @@ def test_sensitivity_is_clipped_and_a_non_finite_one_ignored():
     assert adapted_kp(-1e6) == pytest.approx(1.0 - 2.0)
     assert adapted_kp(np.nan) == 1.0
     assert adapted_kp(np.inf) == 1.0
+
+
+def test_back_calculation_keeps_the_clipped_part_of_an_increment():
+    # P only (kp = 1), lower limit 0, u(-1) = 0.1; the error dips to -0.3 and comes back to +0.3.
+    # A linear P would end at 0.1 + 0.3 = 0.4.
+    def final(memory_factor):
+        pid = AdaptiveIncrementalPID(gains=[(1.0, 0.0, 0.0)], learning_rates=[(0.0, 0.0, 0.0)],
+                                     gain_min=[(0, 0, 0)], gain_max=[(2, 2, 2)], u_min=[0.0], u_max=[1.0],
+                                     u_initial=[0.1], memory_factor=memory_factor)
+        outputs = [pid.step(np.array([e]), np.array([0.0]))[0] for e in (0.0, -0.3, 0.3)]
+        return outputs, pid.m[0]
+    # clipped memory (rho = 0): the -0.2 below the limit is lost, the way back is not: 0.6
+    outputs, m = final(None)
+    assert outputs == pytest.approx([0.1, 0.0, 0.6])
+    # rho = 0.9: m = 0 + 0.9 (-0.2) = -0.18 after the dip, then -0.18 + 0.6 = 0.42
+    outputs, m = final([0.9])
+    assert outputs == pytest.approx([0.1, 0.0, 0.42]) and m == pytest.approx(0.42)
+
+
+def test_back_calculation_bounds_the_windup_of_a_long_saturation():
+    pid = AdaptiveIncrementalPID(gains=[(0.0, 0.1, 0.0)], learning_rates=[(0.0, 0.0, 0.0)],
+                                 gain_min=[(0, 0, 0)], gain_max=[(1, 1, 1)], u_min=[-1.0], u_max=[1.0],
+                                 u_initial=[0.0], memory_factor=[0.9])
+    for _ in range(1000):  # ki e = 1 per step into the limit
+        pid.step(np.array([10.0]), np.array([0.0]))
+    # the memory settles at 1 + 0.9 (m + 1 - 1) -> 1 + 0.9 / 0.1 = 10, not at 1000
+    assert pid.m[0] == pytest.approx(10.0)
+    assert pid.step(np.array([-10.0]), np.array([0.0]))[0] == 1.0  # still remembered ...
+    for _ in range(30):
+        u = pid.step(np.array([-10.0]), np.array([0.0]))[0]
+    assert u < 1.0  # ... for a bounded time
+
+
+def test_zero_error_history_acts_on_the_initial_error_at_once():
+    def first_output(zero_history):
+        pid = AdaptiveIncrementalPID(gains=[(2.0, 0.1, 0.5)], learning_rates=[(0.0, 0.0, 0.0)],
+                                     gain_min=[(0, 0, 0)], gain_max=[(5, 5, 5)], u_min=[-10.0], u_max=[10.0],
+                                     u_initial=[0.3], zero_history=zero_history)
+        return pid.step(np.array([1.0]), np.array([0.0]))[0]
+    assert first_output(None) == pytest.approx(0.3 + 0.1 * 1.0)  # e(-1) = e(-2) = e(0): integral only
+    # e(-1) = e(-2) = 0: 0.3 + kp (1 - 0) + ki 1 + kd (1 - 0 + 0)
+    assert first_output([True]) == pytest.approx(0.3 + 2.0 + 0.1 + 0.5)

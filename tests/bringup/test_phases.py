@@ -55,20 +55,10 @@ def test_phase_succeeds_nominal(phase):
         assert m["tracking_rms"][name] <= paper / 2, (name, m["tracking_rms"][name], paper)
 
 
-# Known misses, kept failing in the verdict (README, Flight results; docs/control.md, Limits).
-# strict: the day they pass, these tests fail until the marks are removed.
-MISSES = {
-    "cruise": "rms_airspeed_error 0.224 m/s > 0.2: the Dryden u-gust's content above 1 Hz "
-              "(about 0.13 m/s RMS) is beyond the throttle loop",
-}
-
-
+# Seed 0 passes every phase (cruise airspeed 0.194 m/s against 0.2). Other seeds miss some
+# criteria, kept failing in their verdicts (README, Flight results; docs/control.md, Limits).
 @pytest.mark.slow
-@pytest.mark.parametrize("phase", [
-    "takeoff",
-    pytest.param("cruise", marks=pytest.mark.xfail(strict=True, reason=MISSES["cruise"])),
-    "landing",
-])
+@pytest.mark.parametrize("phase", ["takeoff", "cruise", "landing"])
 def test_phase_succeeds_in_light_turbulence_with_sensor_noise(phase):
     m = run_inprocess(load_phase(phase, overrides=TURBULENT), seed=0).metrics
     failed = [name for name, c in criteria(m).items() if not c["passed"]]

@@ -57,7 +57,10 @@ class ChannelConfig(StrictModel):
     ``sum(weight * (reference - measurement))``. ``sensitivity_output`` names the row of the
     identifier's (12, 4) sensitivity d(y_hat)/d(u) that drives this channel's gain adaptation;
     ``sensitivity_sign`` is the sign with which that output enters the channel error (+1 when
-    the error is reference minus that output, -1 when it enters negated).
+    the error is reference minus that output, -1 when it enters negated). ``windup_memory_s``
+    is how long the PID remembers the part of an increment an actuator limit clipped.
+    ``zero_error_history`` starts eq 32's e(k-1), e(k-2) at 0 instead of e(0), so an initial
+    error gets the proportional (and derivative) response at once instead of only the integral.
     """
 
     error: dict[ErrorName, float] = Field(min_length=1)
@@ -68,6 +71,10 @@ class ChannelConfig(StrictModel):
     limits: tuple[float, float] = Field(description="actuator bounds: rad, or throttle 0..1")
     sensitivity_output: OutputName
     sensitivity_sign: Literal[-1, 1] = 1
+    zero_error_history: bool = Field(
+        False, description="e(-1) = e(-2) = 0: the first step acts on an initial error at once (P kick)")
+    windup_memory_s: float = Field(
+        0.0, ge=0, description="s, T_m of the back-calculation anti-windup (pid.py); 0 = clipped memory")
 
     @model_validator(mode="after")
     def _check_bounds(self) -> "ChannelConfig":
@@ -103,12 +110,20 @@ class HoverOuterLoop(StrictModel):
 
     a_des = kp_pos * (p_ref - p) + kd_pos * (v_ref - v) in the NED horizontal plane (m/s^2),
     limited to tan(max_tilt_rad) * g; the reference body x axis is along (a_des - g).
+    With heading_rate_rps > 0 the heading reference turns (at most that fast, the short way
+    modulo 180 deg) so that the belly faces along a_des while |a_des| exceeds
+    heading_steer_accel_mps2: the lean then goes through the elevator (71.5 rad/s^2 per rad
+    in hover) instead of the rudder (14).
     """
 
     kp_pos: float = Field(ge=0, description="1/s^2")
     kd_pos: float = Field(ge=0, description="1/s")
     max_tilt_rad: float = Field(gt=0, lt=1.2)
     heading_rad: float = Field(0.0, description="direction the belly (body z) faces in hover")
+    heading_rate_rps: float = Field(
+        0.0, ge=0, description="rad/s; > 0 turns the belly toward the demanded acceleration's line (0 = fixed)")
+    heading_steer_accel_mps2: float = Field(
+        0.5, gt=0, description="m/s^2: below this horizontal demand the heading reference holds")
 
 
 class TakeoffGuidance(StrictModel):
@@ -145,7 +160,7 @@ class CruiseGuidance(StrictModel):
     """Straight and level: hold airspeed, the start altitude and heading.
 
     Outer loops: theta_ref = theta_trim + kp_h (h_ref - h) - kd_h hdot - kp_Va (Va_ref - Va)
-    (the offset limited), and never more than theta + (max_alpha_rad - alpha) with alpha the
+    (the offset limited, then low-passed with time constant pitch_filter_s), and never more than theta + (max_alpha_rad - alpha) with alpha the
     measured angle of attack (a stall limiter); phi_ref = kp_psi * wrap(psi_ref - psi) (limited).
     """
 
@@ -156,6 +171,8 @@ class CruiseGuidance(StrictModel):
     kd_h: float = Field(ge=0, description="rad s/m")
     kp_Va: float = Field(ge=0, description="rad of nose-down per m/s of airspeed deficit")
     max_pitch_offset_rad: float = Field(gt=0)
+    pitch_filter_s: float = Field(
+        0.0, ge=0, description="s, first-order low-pass of the pitch offset (0 = none): a smoother reference")
     max_alpha_rad: float = Field(gt=0, description="stall limiter on the pitch reference")
     kp_psi: float = Field(ge=0, description="rad/rad")
     max_bank_rad: float = Field(gt=0)

@@ -62,10 +62,13 @@ class Controller:
             u_max=[ch.limits[1] for ch in channels],
             u_initial=initial_command,
             sensitivity_clip=config.sensitivity_clip,
+            memory_factor=[math.exp(-config.dt_s / ch.windup_memory_s) if ch.windup_memory_s > 0 else 0.0
+                           for ch in channels],
+            zero_history=[ch.zero_error_history for ch in channels],
         )
         g = config.guidance
         if isinstance(g, CruiseGuidance):
-            self.guidance = CruiseHoldGuidance(g)
+            self.guidance = CruiseHoldGuidance(g, config.dt_s)
         else:
             self.guidance = HoverGuidance(g, config.gravity_mps2, config.dt_s)
         self.airspeed = ComplementaryAirspeed(config.airspeed_filter_s, config.dt_s)

@@ -32,23 +32,43 @@ def upright(heading_rad: float) -> Quat:
     return from_euler(0.0, math.pi / 2, heading_rad)
 
 
-def hover_attitude(outer: HoverOuterLoop, gravity: float, e_upright: Quat,
-                   p_err_ne: tuple[float, float], v_err_ne: tuple[float, float]) -> Quat:
-    """Hover outer loop: horizontal position/velocity errors (NED north, east) -> attitude.
-
-    The thrust (body x) axis is tilted from the vertical toward the demanded horizontal
-    acceleration a = kp_pos * p_err + kd_pos * v_err (|a| limited to g tan(max_tilt)):
-    body x along (a - g), g = (0, 0, +g) NED, by the shortest rotation from ``e_upright``
-    (see :func:`upright`).
-    """
+def hover_demand(outer: HoverOuterLoop, gravity: float, p_err_ne: tuple[float, float],
+                 v_err_ne: tuple[float, float]) -> tuple[float, float]:
+    """Demanded horizontal acceleration (m/s^2, NED north, east) of the hover position hold:
+    a = kp_pos * p_err + kd_pos * v_err, |a| limited to g tan(max_tilt_rad)."""
     an = outer.kp_pos * p_err_ne[0] + outer.kd_pos * v_err_ne[0]
     ae = outer.kp_pos * p_err_ne[1] + outer.kd_pos * v_err_ne[1]
     a_max = gravity * math.tan(outer.max_tilt_rad)
     norm = math.hypot(an, ae)
     if norm > a_max:
         an, ae = an * a_max / norm, ae * a_max / norm
+    return an, ae
+
+
+def hover_attitude(outer: HoverOuterLoop, gravity: float, e_upright: Quat,
+                   p_err_ne: tuple[float, float], v_err_ne: tuple[float, float]) -> Quat:
+    """Hover outer loop: horizontal position/velocity errors (NED north, east) -> attitude.
+
+    The thrust (body x) axis is tilted from the vertical toward the demanded horizontal
+    acceleration a (:func:`hover_demand`): body x along (a - g), g = (0, 0, +g) NED, by the
+    shortest rotation from ``e_upright`` (see :func:`upright`).
+    """
+    an, ae = hover_demand(outer, gravity, p_err_ne, v_err_ne)
     n = math.sqrt(an * an + ae * ae + gravity * gravity)
     return multiply(tilt_from_up((an / n, ae / n, -gravity / n)), e_upright)
+
+
+def steer_heading(outer: HoverOuterLoop, heading: float, demand_ne: tuple[float, float], dt: float) -> float:
+    """Next hover heading reference (rad): toward the line of the demanded acceleration (either
+    direction along it, whichever is nearer), by at most heading_rate_rps * dt; held while
+    the demand is below heading_steer_accel_mps2."""
+    if math.hypot(*demand_ne) < outer.heading_steer_accel_mps2:
+        return heading
+    turn = wrap_angle(math.atan2(demand_ne[1], demand_ne[0]) - heading)
+    if abs(turn) > math.pi / 2:  # the belly may face either way along the line
+        turn = wrap_angle(turn + math.pi)
+    step = outer.heading_rate_rps * dt
+    return heading + min(step, max(-step, turn))
 
 
 class VerticalProfile:
@@ -80,7 +100,8 @@ class HoverGuidance:
         self.gravity = gravity
         self.dt = dt
         self.hold_ne: tuple[float, float] | None = None
-        self.upright = upright(cfg.outer.heading_rad)
+        self.heading = cfg.outer.heading_rad  # rad, where the belly faces (steered if heading_rate_rps > 0)
+        self.upright = upright(self.heading)
         self.profile: VerticalProfile | None = None
         self.motor_cut = False
         self.on_ground_steps = 0  # consecutive steps at or below the motor-cut altitude
@@ -111,8 +132,12 @@ class HoverGuidance:
             self.on_ground_steps = self.on_ground_steps + 1 if h <= cfg.motor_cut_altitude_m else 0
             self.motor_cut = self.motor_cut or self.on_ground_steps >= cfg.motor_cut_confirm_steps
         hold_n, hold_e = self.hold_ne
-        e_ref = hover_attitude(cfg.outer, self.gravity, self.upright, (hold_n - p_ned[0], hold_e - p_ned[1]),
-                               (-v_ned[0], -v_ned[1]))
+        p_err, v_err = (hold_n - p_ned[0], hold_e - p_ned[1]), (-v_ned[0], -v_ned[1])
+        if cfg.outer.heading_rate_rps > 0.0:
+            self.heading = steer_heading(cfg.outer, self.heading,
+                                         hover_demand(cfg.outer, self.gravity, p_err, v_err), self.dt)
+            self.upright = upright(self.heading)
+        e_ref = hover_attitude(cfg.outer, self.gravity, self.upright, p_err, v_err)
         return Reference((hold_n, hold_e, -h_ref), (0.0, 0.0, -climb), e_ref, abs(climb), h_ref,
                          self.motor_cut)
 
@@ -120,9 +145,11 @@ class HoverGuidance:
 class CruiseHoldGuidance:
     """Straight and level cruise: airspeed, start altitude and start heading held."""
 
-    def __init__(self, cfg: CruiseGuidance) -> None:
+    def __init__(self, cfg: CruiseGuidance, dt: float) -> None:
         self.cfg = cfg
         self.start: tuple[float, Vec3, float, float] | None = None  # t0, p0, h0, psi0
+        self.pitch_gain = dt / (cfg.pitch_filter_s + dt)  # 1 = no filter
+        self.pitch_offset: float | None = None  # rad, the low-passed offset
 
     def reference(self, t: float, p_ned: Vec3, v_ned: Vec3, e: Quat, Va: float, alpha: float) -> Reference:
         """Reference at time ``t`` (s) from the measured NED position/velocity, attitude, the
@@ -137,7 +164,11 @@ class CruiseHoldGuidance:
         # altitude and speed share the pitch (a speed deficit lowers the nose: energy balance)
         pitch_offset = cfg.kp_h * (h_ref - h) - cfg.kd_h * hdot - cfg.kp_Va * (cfg.airspeed_mps - Va)
         pitch_offset = min(cfg.max_pitch_offset_rad, max(-cfg.max_pitch_offset_rad, pitch_offset))
-        theta_ref = cfg.theta_trim_rad + pitch_offset
+        if self.pitch_offset is None:
+            self.pitch_offset = pitch_offset
+        else:
+            self.pitch_offset += self.pitch_gain * (pitch_offset - self.pitch_offset)
+        theta_ref = cfg.theta_trim_rad + self.pitch_offset
         theta_ref = min(theta_ref, pitch_of(e) + cfg.max_alpha_rad - alpha)  # stall limiter
         phi_ref = min(cfg.max_bank_rad, max(-cfg.max_bank_rad, cfg.kp_psi * wrap_angle(psi_ref - psi)))
         e_ref = from_euler(phi_ref, theta_ref, psi_ref)

@@ -54,8 +54,7 @@ def band_shares(e: np.ndarray, dt: float) -> list[tuple[str, float]]:
     power[1:] *= 2.0  # one-sided (the Nyquist bin of an even n counted once more: negligible)
     out = [("mean", math.sqrt(power[0]))]
     for lo, hi in zip(BANDS_RAD_S[:-1], BANDS_RAD_S[1:]):
-        sel = (w > lo) & (w <= hi) if lo == 0.0 else (w > lo) & (w <= hi)
-        sel[0] = False
+        sel = (w > lo) & (w <= hi)  # the mean (w = 0) is its own band
         out.append((f"{lo:g}-{hi:g}", math.sqrt(power[sel].sum())))
     return out
 

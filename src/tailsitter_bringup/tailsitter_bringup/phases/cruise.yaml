@@ -30,7 +30,7 @@ identifiers:
     wnn: {}
 controller:
   dt_s: 0.01
-  airspeed_filter_s: 0.05   # s, wind-along-path low-pass of the pitot airspeed (docs/control.md)
+  airspeed_filter_s: 0.02   # s, wind-along-path low-pass of the pitot airspeed (docs/control.md)
   sensitivity_clip: 10.0
   guidance:
     kind: cruise
@@ -38,8 +38,9 @@ controller:
     theta_trim_rad: 0.02419   # level trim alpha at 7.2 m/s (tailsitter_sim.trim_level): 1.386 deg
     kp_h: 0.3                 # rad/m
     kd_h: 0.15                # rad s/m
-    kp_Va: 0.1                # rad of nose-down per m/s of airspeed deficit (energy balance)
+    kp_Va: 0.15               # rad of nose-down per m/s of airspeed deficit (energy balance)
     max_pitch_offset_rad: 0.3   # a 1 m/s downdraft needs 0.14 rad; the stall limiter guards alpha
+    pitch_filter_s: 0.2       # s, low-pass of the pitch offset: the stiff pitch loop gets a smooth reference
     max_alpha_rad: 0.12       # stall limiter on the vane's alpha: below 7 deg (stall 11.5)
     kp_psi: 0.5               # rad of bank per rad of heading error
     max_bank_rad: 0.3
@@ -53,33 +54,38 @@ controller:
       limits: [-0.4, 0.4]
       sensitivity_output: p
       sensitivity_sign: 1
-    delta_e:               # u2: pitch (reference from the altitude loop); stiffer than roll for gusts
-      error: {theta: 1.0, q: 0.1}
-      gains: {kp: -2.5, ki: -0.025, kd: 0.0}
+      zero_error_history: true   # act on the initial (gust) error at once, not only through ki
+    delta_e:               # u2: pitch (reference from the altitude loop); stiff against the gusts' alpha
+      error: {theta: 1.0, q: 0.03}   # the airframe damps pitch itself (M_q = -19.5 /s): zeta 0.8 with this
+      gains: {kp: -5.0, ki: -0.05, kd: 0.0}
       learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
-      gain_min: {kp: -3.75, ki: -0.0375, kd: -0.05}
-      gain_max: {kp: -1.25, ki: -0.0125, kd: 0.0}
+      gain_min: {kp: -7.5, ki: -0.075, kd: -0.05}
+      gain_max: {kp: -2.5, ki: -0.025, kd: 0.0}
       limits: [-0.4, 0.4]
       sensitivity_output: q
       sensitivity_sign: 1
+      zero_error_history: true   # act on the initial (gust) error at once, not only through ki
     delta_t:               # u3: airspeed, plus some altitude (total energy: a sink adds thrust, not only pitch)
       error: {Va: 1.0, h: 0.4}
-      gains: {kp: 1.0, ki: 0.02, kd: 0.0}
+      gains: {kp: 2.0, ki: 0.02, kd: 0.0}
       learning_rates: {kp: 0.1, ki: 0.001, kd: 0.001}
-      gain_min: {kp: 0.5, ki: 0.01, kd: 0.0}
-      gain_max: {kp: 1.5, ki: 0.03, kd: 0.05}
+      gain_min: {kp: 1.0, ki: 0.01, kd: 0.0}
+      gain_max: {kp: 3.0, ki: 0.03, kd: 0.05}
       limits: [0.0, 1.0]
       sensitivity_output: u
       sensitivity_sign: 1
-    delta_r:               # u4: yaw (heading)
-      error: {psi: 1.0, r: 0.4}
-      gains: {kp: -1.2, ki: -0.012, kd: 0.0}
+      zero_error_history: true   # act on the initial (gust) error at once, not only through ki
+      windup_memory_s: 0.5   # s: the throttle touches 0 in gusts; a clipped memory would bias Va low
+    delta_r:               # u4: yaw (heading), stiff against the sideslip gusts' weathercocking
+      error: {psi: 1.0, r: 0.25}
+      gains: {kp: -3.5, ki: -0.035, kd: 0.0}
       learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
-      gain_min: {kp: -1.8, ki: -0.018, kd: -0.05}
-      gain_max: {kp: -0.6, ki: -0.006, kd: 0.0}
+      gain_min: {kp: -5.25, ki: -0.0525, kd: -0.05}
+      gain_max: {kp: -1.75, ki: -0.0175, kd: 0.0}
       limits: [-0.4, 0.4]
       sensitivity_output: r
       sensitivity_sign: 1
+      zero_error_history: true   # act on the initial (gust) error at once, not only through ki
 duration_s: 30.0
 criteria:
   identification_warmup_s: 2.0

@@ -41,10 +41,12 @@ controller:
     motor_cut_altitude_m: 0.0   # throttle cut on ground contact ...
     motor_cut_confirm_steps: 5  # ... seen on 5 consecutive steps (0.05 s)
     outer:
-      kp_pos: 4.0          # 1/s^2
-      kd_pos: 3.5          # 1/s
-      max_tilt_rad: 0.4    # rad: leans into sustained side gusts
-      heading_rad: 0.0
+      kp_pos: 6.0          # 1/s^2 (wn 2.4 rad/s, zeta 0.9): the elevator carries the lean, so it can be stiffer
+      kd_pos: 4.5          # 1/s
+      max_tilt_rad: 0.5    # rad: leans into sustained side gusts
+      heading_rad: 0.0     # start heading; then steered:
+      heading_rate_rps: 1.0        # rad/s: the belly turns toward the demanded acceleration's line,
+      heading_steer_accel_mps2: 0.5  # m/s^2 (above this demand), so the elevator, not the weak rudder, leans
   channels:
     delta_a:               # u1: rotation about body x = about the vertical in hover (heading)
       error: {phi: 1.0, p: 0.2}
@@ -94,6 +96,7 @@ deviations:
   - "Table 5 u = 5 m/s kept as printed: a 5 m/s climb along body x (up) at the start."
   - "Table 6 gains (u1 kp -3.5 ki -0.01 kd -0.001, ...) are the 'paper' preset; the default gains are tuned for this plant (docs/control.md)."
   - "The descent profile (0.5 m/s, slowing to 0.3 m/s below 3 m) and the motor cut on contact are ours; the paper gives no landing reference."
+  - "The hover heading is steered (the belly turns toward the demanded horizontal acceleration, docs/control.md); ours, the paper gives no heading reference."
 presets:
   paper:                   # Table 6 initial gains, same channel errors; bounds +-50 % around them
     controller:
