@@ -54,6 +54,39 @@ def test_actuators_by_name_and_bad_names_named():
     assert math.isnan(ros_io.command_from_actuators(nan)[0])
 
 
+def test_clock_imu_and_actuators_cdr_are_rclpys_messages():
+    """The same message as rclpy's (rclpy does not zero CDR padding, so not always its bytes)."""
+    from sensor_msgs.msg import Imu, JointState
+    for _ in range(20):
+        t_ns = int(RNG.integers(0, 10**12))
+        e = RNG.normal(size=4)
+        rates, force, command = RNG.normal(size=3), RNG.normal(size=3), RNG.normal(size=4)
+        assert ros_io.clock_cdr(t_ns) == serialize_message(ros_io.clock_message(t_ns))
+        assert deserialize_message(ros_io.imu_cdr(e, rates, force, t_ns), Imu) == \
+            ros_io.imu_message(e, rates, force, t_ns)
+        cdr = ros_io.actuators_cdr(command, t_ns)
+        assert deserialize_message(cdr, JointState) == ros_io.actuators_message(command, t_ns)
+        stamp, back = ros_io.stamp_and_command_from_actuators_cdr(cdr)
+        assert stamp == t_ns and np.array_equal(back, command)
+
+
+def test_actuators_cdr_of_another_layout_goes_through_the_names():
+    """A foreign publisher's order, extra fields or bad names: parsed by name or refused."""
+    command = np.array([0.01, -0.02, 0.6, 1e-17])
+    msg = ros_io.actuators_message(command, 42)
+    msg.name = ["delta_e", "delta_a", "delta_t", "delta_r"]
+    stamp, back = ros_io.stamp_and_command_from_actuators_cdr(serialize_message(msg))
+    assert stamp == 42 and np.array_equal(back, command[[1, 0, 2, 3]])
+    msg.velocity = [0.0] * 4
+    assert np.array_equal(ros_io.stamp_and_command_from_actuators_cdr(serialize_message(msg))[1],
+                          command[[1, 0, 2, 3]])
+    msg.name = ["a", "b", "c", "d"]
+    with pytest.raises(ValueError, match="names"):
+        ros_io.stamp_and_command_from_actuators_cdr(serialize_message(msg))
+    nan = ros_io.actuators_cdr([math.nan, 0, 0, 0], 0)
+    assert math.isnan(ros_io.stamp_and_command_from_actuators_cdr(nan)[1][0])
+
+
 def test_table_types_and_expected_matches():
     for row in topics.TOPICS:
         assert row.name == "/clock" or row.name.startswith("/tailsitter/")

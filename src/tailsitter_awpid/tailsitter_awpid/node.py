@@ -101,7 +101,6 @@ class AwpidNode(ros_io.GraphNode):
         self._actuators = self.publisher(topics.ACTUATORS)
         self._reference = self.publisher(topics.REFERENCE)
         self._gains = self.publisher(topics.AWPID_GAINS)
-        self._actuators_msg = ros_io.JointState()  # refilled every step
         self.subscription(topics.STATE_MEASURED, self._on_state, raw=True)
         self.subscription(topics.WNN_SENSITIVITY, self._on_sensitivity, raw=True)
         self.subscription(topics.AIR_DATA_MEASURED, self._on_air_data, raw=True)
@@ -130,7 +129,7 @@ class AwpidNode(ros_io.GraphNode):
             air_data = self._air_data.pop(stamp)
             t = self.core.time_of(stamp)
             out = self.core.step(t, x13, sensitivity, air_data)
-            self._actuators.publish(ros_io.actuators_message(out.command, stamp, self._actuators_msg))
+            self._actuators.publish(ros_io.actuators_cdr(out.command, stamp))
             if out.reference is not None:  # observers only: after the command
                 self._reference.publish(ros_io.odometry_cdr(out.reference, stamp))
                 self._gains.publish(ros_io.multiarray_cdr(out.gains, ros_io.GAIN_AXES))

@@ -132,8 +132,7 @@ class SimNode(ros_io.GraphNode):
         self._pub = {name: self.publisher(name) for name in
                      (topics.CLOCK, topics.STATE, topics.STATE_MEASURED, topics.EULER, topics.IMU,
                       topics.AIR_DATA, topics.AIR_DATA_MEASURED)}
-        self._imu_msg = ros_io.Imu()  # refilled every step
-        self.subscription(topics.ACTUATORS, self._on_actuators)
+        self.subscription(topics.ACTUATORS, self._on_actuators, raw=True)
         self.subscription(topics.EVENTS, self._on_event)
         self._ready_nodes: set[str] = set()
         self._ending: dict | None = None  # the summary, once phase_end is out
@@ -189,12 +188,11 @@ class SimNode(ros_io.GraphNode):
         pub[topics.AIR_DATA_MEASURED].publish(ros_io.air_data_cdr(self.core.measured_air_data(), t_ns))
         pub[topics.STATE_MEASURED].publish(ros_io.odometry_cdr(x_meas, t_ns))
         self.awaiting_since = time.monotonic()
-        pub[topics.CLOCK].publish(ros_io.clock_message(t_ns))
+        pub[topics.CLOCK].publish(ros_io.clock_cdr(t_ns))
         pub[topics.STATE].publish(ros_io.odometry_cdr(self.core.true_x13(), t_ns))
         pub[topics.EULER].publish(ros_io.euler_cdr(self.core.euler(), t_ns))
         gyro, specific_force = self.core.imu()
-        pub[topics.IMU].publish(
-            ros_io.imu_message(x_meas[QUATERNION], gyro, specific_force, t_ns, self._imu_msg))
+        pub[topics.IMU].publish(ros_io.imu_cdr(x_meas[QUATERNION], gyro, specific_force, t_ns))
         pub[topics.AIR_DATA].publish(ros_io.air_data_cdr(self.core.air_data(), t_ns))
 
     def _advance(self, command: np.ndarray) -> None:
@@ -209,10 +207,10 @@ class SimNode(ros_io.GraphNode):
         else:
             self._publish_step()
 
-    def _on_actuators(self, msg) -> None:
+    def _on_actuators(self, cdr: bytes) -> None:
         if not self.started or self._ending is not None:
             return
-        stamp, command = self.accepted_command(msg)
+        stamp, command = self.accepted_command(cdr)
         if command is None:
             return
         if self.realtime:

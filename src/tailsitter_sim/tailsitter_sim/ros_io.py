@@ -39,7 +39,7 @@ from rclpy.clock import ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
@@ -138,7 +138,13 @@ def steady_clock() -> RosClock:
 
 
 def clock_message(t_ns: int) -> Clock:
+    """For nodes of your own; the sim publishes :func:`clock_cdr` (same bytes)."""
     return Clock(clock=to_stamp(t_ns))
+
+
+def clock_cdr(t_ns: int) -> bytes:
+    """:func:`clock_message` as serialized CDR bytes: encapsulation, sec, nanosec."""
+    return _CDR_LE + _STAMP.pack(*divmod(int(t_ns), NS_PER_S))
 
 
 # --- state ------------------------------------------------------------------------------------
@@ -174,6 +180,7 @@ def x13_from_odometry(msg: Odometry) -> np.ndarray:
 # (its two 36-double covariances become numpy arrays); these two functions do the same in a
 # few microseconds, bit for bit (tests/ros/test_ros_io.py checks them against rclpy).
 _STAMP = struct.Struct("<iI")
+_CDR_LE = b"\x00\x01\x00\x00"  # encapsulation header: little-endian plain CDR
 _U32 = struct.Struct("<I")
 _POSE = struct.Struct("<7d")  # position x y z, orientation x y z w
 _TWIST = struct.Struct("<6d")  # linear x y z, angular x y z
@@ -281,7 +288,9 @@ def air_data_cdr(air_data: np.ndarray, t_ns: int) -> bytes:
 
 def imu_message(e: np.ndarray, rates: np.ndarray, specific_force: np.ndarray, t_ns: int,
                 out: Imu | None = None) -> Imu:
-    """Attitude ``e`` (e0..e3), body rates (rad/s) and specific force (m/s^2), base_link_frd."""
+    """Attitude ``e`` (e0..e3), body rates (rad/s) and specific force (m/s^2), base_link_frd.
+
+    For nodes of your own; the sim publishes :func:`imu_cdr` (same bytes)."""
     msg = Imu() if out is None else out
     msg.header.stamp = to_stamp(t_ns)
     msg.header.frame_id = topics.BODY_FRAME
@@ -293,6 +302,30 @@ def imu_message(e: np.ndarray, rates: np.ndarray, specific_force: np.ndarray, t_
     return msg
 
 
+# The same hot path for Imu (zero covariances: the doubles sit at fixed offsets after the
+# header) and, below, JointState: rclpy's conversion of each costs tens of microseconds.
+_QUATERNION_XYZW = struct.Struct("<4d")
+_RATES_AT, _FORCE_AT = 4 + 9, 4 + 9 + 3 + 9  # doubles from orientation.x (covariances between)
+
+
+@lru_cache(maxsize=1)
+def _imu_template() -> tuple[bytes, int]:
+    cdr = serialize_message(Imu(header=Header(frame_id=topics.BODY_FRAME)))
+    return cdr, _doubles_at(cdr, 1)
+
+
+def imu_cdr(e: np.ndarray, rates: np.ndarray, specific_force: np.ndarray, t_ns: int) -> bytes:
+    """:func:`imu_message` as serialized CDR bytes, ready for ``publish``."""
+    template, at = _imu_template()
+    cdr = bytearray(template)
+    _STAMP.pack_into(cdr, 4, *divmod(int(t_ns), NS_PER_S))
+    e0, e1, e2, e3 = (float(v) for v in e)
+    _QUATERNION_XYZW.pack_into(cdr, at, e1, e2, e3, e0)
+    _VECTOR3.pack_into(cdr, at + 8 * _RATES_AT, *(float(v) for v in rates))
+    _VECTOR3.pack_into(cdr, at + 8 * _FORCE_AT, *(float(v) for v in specific_force))
+    return bytes(cdr)
+
+
 # --- actuators --------------------------------------------------------------------------------
 
 def actuators_message(command: np.ndarray, t_ns: int, out: JointState | None = None) -> JointState:
@@ -302,6 +335,50 @@ def actuators_message(command: np.ndarray, t_ns: int, out: JointState | None = N
     msg.name = list(INPUT_NAMES)
     msg.position = array.array("d", np.asarray(command, dtype=np.float64).tobytes())
     return msg
+
+
+# JointState as the project's nodes send it (names in INPUT_NAMES order, four positions, no
+# velocity or effort) is a constant layout: stamp; frame_id "" and the names; the four
+# float64 positions; two empty sequences. Anything else (another publisher's order or extra
+# fields, or rclpy's bytes, whose padding is not zeroed) goes through rclpy and
+# command_from_actuators.
+_COMMAND = struct.Struct("<4d")
+
+
+def _cdr_string(text: str) -> bytes:
+    """A CDR string at a 4-aligned offset: uint32 length with the NUL, bytes, zero padding."""
+    data = text.encode() + b"\x00"
+    return _U32.pack(len(data)) + data + b"\x00" * (-len(data) % 4)
+
+
+@lru_cache(maxsize=1)
+def _actuators_template() -> tuple[bytes, bytes]:
+    """(bytes from after the stamp to the positions, bytes after them)."""
+    middle = (_cdr_string("") + _U32.pack(len(INPUT_NAMES))
+              + b"".join(_cdr_string(name) for name in INPUT_NAMES) + _U32.pack(len(INPUT_NAMES)))
+    middle += b"\x00" * (_cdr_align(12 + len(middle), 8) - 12 - len(middle))
+    return middle, _U32.pack(0) + _U32.pack(0)
+
+
+def actuators_cdr(command: np.ndarray, t_ns: int) -> bytes:
+    """:func:`actuators_message` as serialized CDR bytes, ready for ``publish``."""
+    middle, tail = _actuators_template()
+    c = np.asarray(command, dtype=np.float64)
+    return (_CDR_LE + _STAMP.pack(*divmod(int(t_ns), NS_PER_S)) + middle
+            + _COMMAND.pack(float(c[0]), float(c[1]), float(c[2]), float(c[3])) + tail)
+
+
+def stamp_and_command_from_actuators_cdr(cdr: bytes) -> tuple[int, np.ndarray]:
+    """(stamp ns, delta) of a serialized JointState: the constant layout of
+    :func:`actuators_cdr` without rclpy, any other through :func:`command_from_actuators`
+    (ValueError naming what is wrong)."""
+    middle, tail = _actuators_template()
+    at = 12 + len(middle)
+    if (len(cdr) == at + _COMMAND.size + len(tail) and cdr.startswith(_CDR_LE)
+            and cdr[12:at] == middle and cdr.endswith(tail)):
+        return cdr_stamp_ns(cdr), np.array(_COMMAND.unpack_from(cdr, at))
+    msg = deserialize_message(cdr, JointState)
+    return stamp_ns(msg.header.stamp), command_from_actuators(msg)
 
 
 def command_from_actuators(msg: JointState) -> np.ndarray:
@@ -436,12 +513,14 @@ class GraphNode(Node):
         self._endpoints[("sub", topic_name)] = sub
         return sub
 
-    def accepted_command(self, msg) -> tuple[int, np.ndarray | None]:
-        """(stamp ns, command) of an actuators message; command None when it is rejected
-        (bad names or non-finite values: counted, a ``rejected_input`` event, a warning)."""
-        stamp = stamp_ns(msg.header.stamp)
+    def accepted_command(self, cdr: bytes) -> tuple[int, np.ndarray | None]:
+        """(stamp ns, command) of a serialized actuators message (a raw subscription);
+        command None when it is rejected (bad names or non-finite values: counted, a
+        ``rejected_input`` event, a warning)."""
+        stamp = 0
         try:
-            command = command_from_actuators(msg)
+            stamp = cdr_stamp_ns(cdr)
+            stamp, command = stamp_and_command_from_actuators_cdr(cdr)
         except ValueError as exc:
             why = str(exc)
         else:

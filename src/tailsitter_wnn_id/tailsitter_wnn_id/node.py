@@ -93,7 +93,7 @@ class WnnIdNode(ros_io.GraphNode):
         self._sensitivity = self.publisher(topics.WNN_SENSITIVITY)
         self._error = self.publisher(topics.WNN_ERROR)
         self.subscription(topics.STATE_MEASURED, self._on_state, raw=True)
-        self.subscription(topics.ACTUATORS, self._on_actuators)
+        self.subscription(topics.ACTUATORS, self._on_actuators, raw=True)
         self.subscription(topics.EVENTS, self._on_event)
         self._states: collections.deque = collections.deque()
         self._commands: dict[int, np.ndarray] = {}
@@ -101,8 +101,8 @@ class WnnIdNode(ros_io.GraphNode):
         self._latest_command = np.array(self.core.initial_command, dtype=np.float64)
         self.start_ready_check()
 
-    def _on_actuators(self, msg) -> None:
-        stamp, command = self.accepted_command(msg)
+    def _on_actuators(self, cdr: bytes) -> None:
+        stamp, command = self.accepted_command(cdr)
         if command is None:
             return
         self._latest_command = command
