@@ -147,3 +147,22 @@ def test_fixed_heading_without_a_steering_rate():
     for k in range(50):  # 5 m east of the hold point: a large demand toward the west
         guidance.reference(0.01 * k, (0.0, 5.0 if k else 0.0, -30.0), (0.0, 0.0, 0.0), e, 0.0, 0.0)
     assert guidance.heading == 0.0
+
+
+def test_landing_stands_up_below_the_upright_altitude():
+    from tailsitter_awpid.config import LandingGuidance
+    from tailsitter_awpid.guidance import HoverGuidance
+
+    outer = HoverOuterLoop(kp_pos=4.0, kd_pos=3.5, max_tilt_rad=0.4)
+    cfg = LandingGuidance(kind="landing", descent_rate_mps=0.5, flare_altitude_m=3.0, touchdown_rate_mps=0.3,
+                          climb_accel_mps2=3.0, motor_cut_altitude_m=0.0, motor_cut_confirm_steps=5,
+                          upright_altitude_m=0.3, upright_max_tilt_rad=0.1, outer=outer)
+
+    def tilt_at(h):  # 5 m off the hold point: the lean limit applies
+        guidance = HoverGuidance(cfg, 9.81, 0.01)
+        guidance.reference(0.0, (0.0, 0.0, -h), (0.0, 0.0, 0.0), upright(0.0), 0.0, 0.0)
+        ref = guidance.reference(0.01, (5.0, 0.0, -h), (0.0, 0.0, 0.0), upright(0.0), 0.0, 0.0)
+        return math.acos(-rotate(ref.e, (1.0, 0.0, 0.0))[2])
+
+    assert tilt_at(1.0) == pytest.approx(0.4)
+    assert tilt_at(0.2) == pytest.approx(0.1)

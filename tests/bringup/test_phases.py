@@ -55,11 +55,28 @@ def test_phase_succeeds_nominal(phase):
         assert m["tracking_rms"][name] <= paper / 2, (name, m["tracking_rms"][name], paper)
 
 
-# Seed 0 passes every phase (cruise airspeed 0.194 m/s against 0.2). Other seeds miss some
-# criteria, kept failing in their verdicts (README, Flight results; docs/control.md, Limits).
+# Seeds 1-4 of light turbulence + noise; the known misses stay failing in their verdicts
+# (README, Flight results; docs/control.md, Limits). strict: the day one passes, its test
+# fails until the mark is removed.
+MISSES = {
+    ("takeoff", 1): "drift 7.88 m, tilt 12.3 deg: holding 1 m in this gust needs > 10 deg of lean",
+    ("takeoff", 2): "drift 3.61 m, tilt 10.9 deg: holding 1 m in this gust needs > 10 deg of lean",
+    ("cruise", 1): "rms_airspeed_error 0.243 m/s > 0.2 (starts stalled; ideal throttle-only bound 0.21)",
+    ("cruise", 3): "rms_airspeed_error 0.240 m/s > 0.2 (ideal throttle-only bound 0.26)",
+    ("cruise", 4): "rms_airspeed_error 0.269 m/s > 0.2 (ideal throttle-only bound 0.19-0.20)",
+}
+
+
+def _turbulent_case(phase, seed):
+    reason = MISSES.get((phase, seed))
+    marks = [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
+    return pytest.param(phase, seed, marks=marks, id=f"{phase}-{seed}")
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("phase", ["takeoff", "cruise", "landing"])
-def test_phase_succeeds_in_light_turbulence_with_sensor_noise(phase):
-    m = run_inprocess(load_phase(phase, overrides=TURBULENT), seed=0).metrics
+@pytest.mark.parametrize("phase, seed", [_turbulent_case(phase, seed) for phase in ("takeoff", "cruise", "landing")
+                                         for seed in range(5)])
+def test_phase_succeeds_in_light_turbulence_with_sensor_noise(phase, seed):
+    m = run_inprocess(load_phase(phase, overrides=TURBULENT), seed=seed).metrics
     failed = [name for name, c in criteria(m).items() if not c["passed"]]
     assert failed == [], criteria(m)

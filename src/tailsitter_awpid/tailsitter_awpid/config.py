@@ -143,7 +143,9 @@ class LandingGuidance(StrictModel):
     -touchdown_rate_mps below it (blended linearly in between, no step); once the measured
     h has been <= motor_cut_altitude_m for motor_cut_confirm_steps consecutive steps (so
     that sensor noise near the ground does not cut it early) the throttle is cut to its
-    lower limit and adaptation stops.
+    lower limit and adaptation stops. Below upright_altitude_m (measured) the lean is limited
+    to upright_max_tilt_rad: the vehicle stands up for the touchdown (tilt criterion) and
+    drifts for that short time.
     """
 
     kind: Literal["landing"]
@@ -153,6 +155,9 @@ class LandingGuidance(StrictModel):
     climb_accel_mps2: float = Field(gt=0, description="ramp of the climb-rate reference")
     motor_cut_altitude_m: float = Field(ge=0)
     motor_cut_confirm_steps: int = Field(ge=1)
+    upright_altitude_m: float = Field(
+        0.0, ge=0, description="m: below this measured altitude the lean is limited to upright_max_tilt_rad (0 = never)")
+    upright_max_tilt_rad: float = Field(0.1, ge=0, description="rad, lean limit for the touchdown")
     outer: HoverOuterLoop
 
 

@@ -33,12 +33,12 @@ def upright(heading_rad: float) -> Quat:
 
 
 def hover_demand(outer: HoverOuterLoop, gravity: float, p_err_ne: tuple[float, float],
-                 v_err_ne: tuple[float, float]) -> tuple[float, float]:
+                 v_err_ne: tuple[float, float], max_tilt_rad: float) -> tuple[float, float]:
     """Demanded horizontal acceleration (m/s^2, NED north, east) of the hover position hold:
     a = kp_pos * p_err + kd_pos * v_err, |a| limited to g tan(max_tilt_rad)."""
     an = outer.kp_pos * p_err_ne[0] + outer.kd_pos * v_err_ne[0]
     ae = outer.kp_pos * p_err_ne[1] + outer.kd_pos * v_err_ne[1]
-    a_max = gravity * math.tan(outer.max_tilt_rad)
+    a_max = gravity * math.tan(max_tilt_rad)
     norm = math.hypot(an, ae)
     if norm > a_max:
         an, ae = an * a_max / norm, ae * a_max / norm
@@ -46,14 +46,17 @@ def hover_demand(outer: HoverOuterLoop, gravity: float, p_err_ne: tuple[float, f
 
 
 def hover_attitude(outer: HoverOuterLoop, gravity: float, e_upright: Quat,
-                   p_err_ne: tuple[float, float], v_err_ne: tuple[float, float]) -> Quat:
+                   p_err_ne: tuple[float, float], v_err_ne: tuple[float, float],
+                   max_tilt_rad: float | None = None) -> Quat:
     """Hover outer loop: horizontal position/velocity errors (NED north, east) -> attitude.
 
     The thrust (body x) axis is tilted from the vertical toward the demanded horizontal
-    acceleration a (:func:`hover_demand`): body x along (a - g), g = (0, 0, +g) NED, by the
-    shortest rotation from ``e_upright`` (see :func:`upright`).
+    acceleration a (:func:`hover_demand`, lean limit ``max_tilt_rad``, default the outer
+    loop's): body x along (a - g), g = (0, 0, +g) NED, by the shortest rotation from
+    ``e_upright`` (see :func:`upright`).
     """
-    an, ae = hover_demand(outer, gravity, p_err_ne, v_err_ne)
+    tilt = outer.max_tilt_rad if max_tilt_rad is None else max_tilt_rad
+    an, ae = hover_demand(outer, gravity, p_err_ne, v_err_ne, tilt)
     n = math.sqrt(an * an + ae * ae + gravity * gravity)
     return multiply(tilt_from_up((an / n, ae / n, -gravity / n)), e_upright)
 
@@ -133,11 +136,14 @@ class HoverGuidance:
             self.motor_cut = self.motor_cut or self.on_ground_steps >= cfg.motor_cut_confirm_steps
         hold_n, hold_e = self.hold_ne
         p_err, v_err = (hold_n - p_ned[0], hold_e - p_ned[1]), (-v_ned[0], -v_ned[1])
+        tilt = cfg.outer.max_tilt_rad
+        if isinstance(cfg, LandingGuidance) and h < cfg.upright_altitude_m:
+            tilt = min(tilt, cfg.upright_max_tilt_rad)  # stand up for the touchdown
         if cfg.outer.heading_rate_rps > 0.0:
             self.heading = steer_heading(cfg.outer, self.heading,
-                                         hover_demand(cfg.outer, self.gravity, p_err, v_err), self.dt)
+                                         hover_demand(cfg.outer, self.gravity, p_err, v_err, tilt), self.dt)
             self.upright = upright(self.heading)
-        e_ref = hover_attitude(cfg.outer, self.gravity, self.upright, p_err, v_err)
+        e_ref = hover_attitude(cfg.outer, self.gravity, self.upright, p_err, v_err, tilt)
         return Reference((hold_n, hold_e, -h_ref), (0.0, 0.0, -climb), e_ref, abs(climb), h_ref,
                          self.motor_cut)
 

@@ -40,6 +40,8 @@ controller:
     climb_accel_mps2: 3.0   # also brings Table 5's 5 m/s climb to a stop in 1.7 s
     motor_cut_altitude_m: 0.0   # throttle cut on ground contact ...
     motor_cut_confirm_steps: 5  # ... seen on 5 consecutive steps (0.05 s)
+    upright_altitude_m: 0.3     # m: in the last second before contact (0.3 m/s) ...
+    upright_max_tilt_rad: 0.1   # ... lean at most 0.1 rad: touch down nearly upright (tilt < 10 deg)
     outer:
       kp_pos: 6.0          # 1/s^2 (wn 2.4 rad/s, zeta 0.9): the elevator carries the lean, so it can be stiffer
       kd_pos: 4.5          # 1/s
@@ -96,6 +98,7 @@ deviations:
   - "Table 5 u = 5 m/s kept as printed: a 5 m/s climb along body x (up) at the start."
   - "Table 6 gains (u1 kp -3.5 ki -0.01 kd -0.001, ...) are the 'paper' preset; the default gains are tuned for this plant (docs/control.md)."
   - "The descent profile (0.5 m/s, slowing to 0.3 m/s below 3 m) and the motor cut on contact are ours; the paper gives no landing reference."
+  - "The vehicle stands up (lean <= 0.1 rad) below 0.3 m for the touchdown: ours."
   - "The hover heading is steered (the belly turns toward the demanded horizontal acceleration, docs/control.md); ours, the paper gives no heading reference."
 presets:
   paper:                   # Table 6 initial gains, same channel errors; bounds +-50 % around them
