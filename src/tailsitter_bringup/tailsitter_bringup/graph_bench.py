@@ -3,7 +3,9 @@
 - ``bare_ring(steps)``: the real ``sim``, ``wnn_id`` and ``awpid`` nodes (same topics, types,
   QoS, handshake and stepping code) with null cores that return constant arrays, so a step
   costs only the messages: the transport ceiling of the lockstep ring.
-- ``full_graph(phase)``: ``orchestrator.run_graph`` of the phase in lockstep, recorder on.
+- ``full_graph(phase)``: ``orchestrator.run_graph`` of the phase in lockstep, recorder on;
+  ``full_graph_cpu`` also its CPU per step over the node processes, and so the most steps
+  per second the machine's cores allow however the work is spread.
 - ``realtime_state_period(duration_s)``: a ``--realtime`` run watched from another node:
   percentiles of the wall-clock period between ``state`` messages.
 
@@ -15,6 +17,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import resource
 import sys
 import tempfile
 from dataclasses import dataclass
@@ -218,11 +222,32 @@ def realtime_state_period(duration_s: float = 10.0, phase: str = "cruise",
             "sim_max_ms": sim["state_period_max_ms"], "late_commands": sim["late_commands"]}
 
 
+def _children_cpu_s() -> float:
+    """User + system CPU seconds of every child process that has exited and been waited for."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def full_graph_cpu(phase: str = "cruise", short_s: float = 10.0) -> tuple[int, float, float]:
+    """(steps, steps/s, CPU s per step over the four node processes) of a lockstep run of
+    ``phase``. The CPU of a second run of ``short_s`` is subtracted so that start-up (imports,
+    compilation, discovery) cancels; what is left is what one more step costs the machine."""
+    before = _children_cpu_s()
+    short_steps, _ = full_graph(phase, duration_s=short_s)
+    middle = _children_cpu_s()
+    steps, rate = full_graph(phase)
+    after = _children_cpu_s()
+    return steps, rate, ((after - middle) - (middle - before)) / (steps - short_steps)
+
+
 def print_comparison(phase: str = "cruise") -> None:
     """The bench's graph section; its last three lines are the figures of issue 5."""
     ring = bare_ring()
-    steps, full = full_graph(phase)
+    steps, full, cpu_per_step = full_graph_cpu(phase)
+    cores = len(os.sched_getaffinity(0))
     print(f"full lockstep {phase} with recorder: {steps} steps")
+    print(f"cpu per step, four node processes: {1e6 * cpu_per_step:.0f} us -> "
+          f"at most {cores / cpu_per_step:.0f} steps/s on {cores} cores")
     print(f"bare ring: {ring:.0f} steps/s")
     print(f"full graph: {full:.0f} steps/s")
     print(f"ratio: {full / ring:.2f}")
