@@ -4,8 +4,8 @@
   QoS, handshake and stepping code) with null cores that return constant arrays, so a step
   costs only the messages: the transport ceiling of the lockstep ring.
 - ``full_graph(phase)``: ``orchestrator.run_graph`` of the phase in lockstep, recorder on;
-  ``full_graph_cpu`` also its CPU per step over the node processes, and so the most steps
-  per second the machine's cores allow however the work is spread.
+  ``full_graph_cpu`` also its CPU per step over the node processes while it steps, and so
+  the most steps per second the machine's cores allow however the work is spread.
 - ``realtime_state_period(duration_s)``: a ``--realtime`` run watched from another node:
   percentiles of the wall-clock period between ``state`` messages.
 
@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import sys
 import tempfile
 from dataclasses import dataclass
@@ -222,22 +221,54 @@ def realtime_state_period(duration_s: float = 10.0, phase: str = "cruise",
             "sim_max_ms": sim["state_period_max_ms"], "late_commands": sim["late_commands"]}
 
 
-def _children_cpu_s() -> float:
-    """User + system CPU seconds of every child process that has exited and been waited for."""
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return usage.ru_utime + usage.ru_stime
+def _cpu_s(pid: int) -> float:
+    """User + system CPU seconds of a live process (Linux ``/proc/<pid>/stat``), 0 if gone."""
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            fields = stat.read().rsplit(")", 1)[1].split()
+    except (FileNotFoundError, ProcessLookupError):
+        return 0.0
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def full_graph_cpu(phase: str = "cruise", short_s: float = 10.0) -> tuple[int, float, float]:
+def full_graph_cpu(phase: str = "cruise") -> tuple[int, float, float]:
     """(steps, steps/s, CPU s per step over the four node processes) of a lockstep run of
-    ``phase``. The CPU of a second run of ``short_s`` is subtracted so that start-up (imports,
-    compilation, discovery) cancels; what is left is what one more step costs the machine."""
-    before = _children_cpu_s()
-    short_steps, _ = full_graph(phase, duration_s=short_s)
-    middle = _children_cpu_s()
-    steps, rate = full_graph(phase)
-    after = _children_cpu_s()
-    return steps, rate, ((after - middle) - (middle - before)) / (steps - short_steps)
+    ``phase``, recorder on. The CPU is sampled at the sim's first and last progress lines
+    (once a second), so start-up (imports, compilation, discovery) and shutdown are left out."""
+    import threading
+    import time
+
+    from .config import load_phase
+    from .orchestrator import run_graph
+    cfg = load_phase(phase)
+    with tempfile.TemporaryDirectory(prefix="tailsitter-graph-") as tmp:
+        out_dir = Path(tmp) / "run"
+        result = {}
+        runner = threading.Thread(target=lambda: result.update(run=run_graph(
+            cfg, out_dir=out_dir, seed=0, progress_stream=None, handle_signals=False)))
+        runner.start()
+        samples, pids, seen = [], {}, 0
+        while runner.is_alive():
+            time.sleep(0.02)
+            if not pids and (out_dir / "logs" / "pids.json").exists():
+                pids = {k: v for k, v in json.loads((out_dir / "logs" / "pids.json").read_text())
+                        .items() if k != "domain_id"}
+            log = out_dir / "logs" / "sim.log"
+            lines = log.read_text().splitlines() if pids and log.exists() else []
+            progress = [line for line in lines if line.startswith("progress ")]
+            if len(progress) > seen:
+                seen = len(progress)
+                steps = json.loads(progress[-1][len("progress "):])["steps"]
+                samples.append((steps, sum(_cpu_s(pid) for pid in pids.values())))
+        runner.join()
+    run = result["run"]
+    if run.metrics is None:
+        raise RuntimeError(f"full graph run failed: {run.error}")
+    if len(samples) < 2 or samples[-1][0] == samples[0][0]:
+        raise RuntimeError("full graph run too short for two progress lines")
+    (steps0, cpu0), (steps1, cpu1) = samples[0], samples[-1]
+    summary = run.sim_summary
+    return summary["steps"], summary["steps"] / summary["wall_time_s"], (cpu1 - cpu0) / (steps1 - steps0)
 
 
 def print_comparison(phase: str = "cruise") -> None:
