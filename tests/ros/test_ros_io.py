@@ -229,3 +229,20 @@ def test_wait_for_acks_polls_until_the_deadline_or_give_up():
     quick = _Unacked()
     assert ros_io.wait_for_acks([quick], 60.0, lambda: next(flags)) == ["/never_acked"]
     assert quick.calls == 2  # gave up at the third poll, long before the deadline
+
+
+def test_bringups_fastdds_profile_is_read_without_parser_errors():
+    """A typo in fastdds_profile.xml would only print XMLPARSER errors and fall back to Fast
+    DDS's defaults (whose 1 s shared-memory health check loses a stalled recorder's data)."""
+    import os
+    import subprocess
+    import sys
+
+    from tailsitter_bringup.domain import graph_environment
+    env = graph_environment(int(os.environ["ROS_DOMAIN_ID"]))
+    assert env["FASTDDS_DEFAULT_PROFILES_FILE"].endswith("fastdds_profile.xml")
+    node = subprocess.run([sys.executable, "-c", "import rclpy; rclpy.init(); "
+                           "rclpy.create_node('profile_check').destroy_node(); print('created')"],
+                          env=env, capture_output=True, text=True, timeout=60)
+    assert node.returncode == 0 and "created" in node.stdout, node.stderr
+    assert "XMLPARSER" not in node.stdout + node.stderr, node.stdout + node.stderr
