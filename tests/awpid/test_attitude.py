@@ -59,9 +59,10 @@ def test_tilt_from_up_maps_up_onto_b():
 def test_hover_outer_loop_tilts_thrust_toward_the_position_error():
     outer = HoverOuterLoop(kp_pos=1.0, kd_pos=0.0, max_tilt_rad=0.3, heading_rad=0.0)
     up = upright(0.0)
-    level = hover_attitude(outer, 9.81, up, (0.0, 0.0), (0.0, 0.0))
+    level = hover_attitude(outer, 9.81, up, (0.0, 0.0), (0.0, 0.0), outer.max_tilt_rad)
     np.testing.assert_allclose(level, quaternion_from_euler(0.0, math.pi / 2, 0.0), atol=1e-12)
-    x_axis = rotate(hover_attitude(outer, 9.81, up, (100.0, 0.0), (0.0, 0.0)), (1.0, 0.0, 0.0))
+    x_axis = rotate(hover_attitude(outer, 9.81, up, (100.0, 0.0), (0.0, 0.0), outer.max_tilt_rad),
+                    (1.0, 0.0, 0.0))
     assert x_axis[0] > 0 and abs(x_axis[1]) < 1e-12  # toward north
     assert math.acos(-x_axis[2]) == pytest.approx(0.3)  # limited to max_tilt_rad
 

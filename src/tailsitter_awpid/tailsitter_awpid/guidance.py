@@ -47,16 +47,14 @@ def hover_demand(outer: HoverOuterLoop, gravity: float, p_err_ne: tuple[float, f
 
 def hover_attitude(outer: HoverOuterLoop, gravity: float, e_upright: Quat,
                    p_err_ne: tuple[float, float], v_err_ne: tuple[float, float],
-                   max_tilt_rad: float | None = None) -> Quat:
-    """Hover outer loop: horizontal position/velocity errors (NED north, east) -> attitude.
+                   max_tilt_rad: float) -> Quat:
+    """Hover outer loop: horizontal position/velocity errors (NED north, east; m, m/s) -> attitude.
 
     The thrust (body x) axis is tilted from the vertical toward the demanded horizontal
-    acceleration a (:func:`hover_demand`, lean limit ``max_tilt_rad``, default the outer
-    loop's): body x along (a - g), g = (0, 0, +g) NED, by the shortest rotation from
-    ``e_upright`` (see :func:`upright`).
+    acceleration a (:func:`hover_demand`, lean limit ``max_tilt_rad``, rad): body x along
+    (a - g), g = (0, 0, +g) NED, by the shortest rotation from ``e_upright`` (see :func:`upright`).
     """
-    tilt = outer.max_tilt_rad if max_tilt_rad is None else max_tilt_rad
-    an, ae = hover_demand(outer, gravity, p_err_ne, v_err_ne, tilt)
+    an, ae = hover_demand(outer, gravity, p_err_ne, v_err_ne, max_tilt_rad)
     n = math.sqrt(an * an + ae * ae + gravity * gravity)
     return multiply(tilt_from_up((an / n, ae / n, -gravity / n)), e_upright)
 

@@ -20,7 +20,8 @@ removed is kept with the factor rho = exp(-dt / T_m) per sample:
 rho = 0 (T_m = 0) is the purely clipped memory: no integrator state to wind up, but a noisy
 error that touches a limit is rectified (the increments into the limit are lost, those out of
 it are not: a bias). T_m > 0 remembers a short excursion past the limit for about T_m, so
-the output comes back symmetrically; a long saturation still winds up only ~T_m worth.
+the output comes back symmetrically; a long saturation still winds up only rho / (1 - rho)
+~ T_m / dt increments' worth.
 
 The per-sample arithmetic is one numba kernel (no fastmath: IEEE-exact, the same numbers in
 the in-process runner and in the awpid node).

@@ -102,7 +102,8 @@ def main() -> None:
     print(f"cruise seed {args.seed}, light turbulence, sensor noise {'off' if args.no_noise else 'on'}: "
           f"verdict {result.metrics['verdict']}")
     print(f"  RMS airspeed error {math.sqrt(np.mean(e**2)):.3f} m/s (mean {e.mean():+.3f}); "
-          f"wind along path d: RMS {d.std():.3f} m/s, its one-step change {np.diff(d).std():.4f} m/s")
+          f"wind along path d: std {d.std():.3f} m/s (about its mean {d.mean():+.3f}), "
+          f"its one-step change {np.diff(d).std():.4f} m/s")
     print(f"  throttle at 0: {np.mean(throttle <= 0.0):.1%} of steps, at 1: {np.mean(throttle >= 1.0):.1%}")
     print("  error by band (rad/s): " + ", ".join(f"{b} {v:.3f}" for b, v in band_shares(e, dt)))
     print("  wind d by band (rad/s): " + ", ".join(f"{b} {v:.3f}" for b, v in band_shares(d - d.mean(), dt)))

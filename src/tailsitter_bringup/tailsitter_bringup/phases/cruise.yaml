@@ -75,7 +75,7 @@ controller:
       sensitivity_output: u
       sensitivity_sign: 1
       zero_error_history: true   # act on the initial (gust) error at once, not only through ki
-      windup_memory_s: 0.5   # s: the throttle touches 0 in gusts; a clipped memory would bias Va low
+      windup_memory_s: 0.5   # s: the throttle touches 0 in gusts; a clipped memory would bias Va high (too fast)
     delta_r:               # u4: yaw (heading), stiff against the sideslip gusts' weathercocking
       error: {psi: 1.0, r: 0.25}
       gains: {kp: -3.5, ki: -0.035, kd: 0.0}
