@@ -14,8 +14,10 @@ record (true state, true airspeed):
   (a) a linear loop of crossover wc, residual e = S d with S(z) the closed loop of
   V_g[k+1] = V_g[k] + wc dt (target[k] - V_g[k]);
   (b) the same with the vehicle's longitudinal acceleration limited to what throttle 0..1
-  gives at level trim (Plant.derivatives, true airspeed), which bounds how fast V_g can
-  follow a gust; wc -> 1/dt is the deadbeat follower (one sample late).
+  gives in level flight at the follower's own airspeed V_g - d (Plant.derivatives at the
+  trim attitude, the body velocity scaled to that airspeed: the drag that slows the vehicle
+  in a headwind gust grows with it), which bounds how fast V_g can follow a gust;
+  wc -> 1/dt is the deadbeat follower (one sample late).
 A tool, not a test: it prints numbers for docs/control.md ("Limits").
 """
 from __future__ import annotations
@@ -59,27 +61,41 @@ def band_shares(e: np.ndarray, dt: float) -> list[tuple[str, float]]:
     return out
 
 
-def acceleration_limits(cfg) -> tuple[float, float]:
-    """du/dt (m/s^2) at level trim, 7.2 m/s, with the throttle at 0 and at 1 (other inputs trimmed)."""
+AIRSPEED_GRID_MPS = np.linspace(2.0, 14.0, 49)
+
+
+def acceleration_limits(cfg) -> tuple[np.ndarray, np.ndarray]:
+    """du/dt (m/s^2) in level flight at each AIRSPEED_GRID_MPS airspeed with the throttle at 0
+    and at 1: the cruise trim's attitude and other inputs, its body velocity scaled."""
     plant = Plant(cfg.vehicle)
     trim = trim_level(plant, cfg.controller.guidance.airspeed_mps, cfg.initial_state.pd)
-    out = []
-    for throttle in (0.0, 1.0):
+    limits = np.empty((2, len(AIRSPEED_GRID_MPS)))
+    for i, throttle in enumerate((0.0, 1.0)):
         delta = trim.delta.copy()
         delta[2] = throttle
-        out.append(float(plant.derivatives(trim.x13, delta)[3]))
-    return out[0], out[1]
+        for j, Va in enumerate(AIRSPEED_GRID_MPS):
+            x = trim.x13.copy()
+            x[3:6] *= Va / cfg.controller.guidance.airspeed_mps
+            limits[i, j] = plant.derivatives(x, delta)[3]
+    return limits[0], limits[1]
 
 
-def follower_residual(target: np.ndarray, v0: float, wc: float, dt: float, a_min: float, a_max: float) -> float:
-    """RMS of target - V_g for V_g[k+1] = V_g[k] + clip(wc dt (target[k] - V_g[k]), a_min dt, a_max dt),
+def follower_residual(target: np.ndarray, d: np.ndarray, v0: float, wc: float, dt: float,
+                      limits: tuple[np.ndarray, np.ndarray] | None) -> float:
+    """RMS of target - V_g for V_g[k+1] = V_g[k] + wc dt (target[k] - V_g[k]), the step clipped
+    to ``limits`` (acceleration_limits, at the airspeed V_g[k] - d[k]) unless None;
     V_g[0] = v0 (the run's initial ground speed: a gust at t = 0 is an initial offset)."""
     v = v0
     err = np.empty_like(target)
     gain = min(1.0, wc * dt)
     for k, goal in enumerate(target):
         err[k] = goal - v
-        v += min(max(gain * (goal - v), a_min * dt), a_max * dt)
+        step = gain * (goal - v)
+        if limits is not None:
+            Va = v - d[k]
+            step = min(max(step, np.interp(Va, AIRSPEED_GRID_MPS, limits[0]) * dt),
+                       np.interp(Va, AIRSPEED_GRID_MPS, limits[1]) * dt)
+        v += step
     return float(np.sqrt(np.mean(err**2)))
 
 
@@ -107,14 +123,17 @@ def main() -> None:
     print(f"  throttle at 0: {np.mean(throttle <= 0.0):.1%} of steps, at 1: {np.mean(throttle >= 1.0):.1%}")
     print("  error by band (rad/s): " + ", ".join(f"{b} {v:.3f}" for b, v in band_shares(e, dt)))
     print("  wind d by band (rad/s): " + ", ".join(f"{b} {v:.3f}" for b, v in band_shares(d - d.mean(), dt)))
-    a_min, a_max = acceleration_limits(cfg)
+    limits = acceleration_limits(cfg)
     target = Va_ref + d
     print(f"  initial offset Va_ref - Va(0) = {e[0]:+.2f} m/s; from 3 s on the RMS error is "
           f"{math.sqrt(np.mean(e[rec.t >= rec.t[0] + 3.0] ** 2)):.3f} m/s")
-    print(f"  throttle authority at trim: du/dt {a_min:+.2f} (throttle 0) to {a_max:+.2f} m/s^2 (throttle 1)")
+    for Va in (6.0, cfg.controller.guidance.airspeed_mps, 9.0):
+        a_min, a_max = (float(np.interp(Va, AIRSPEED_GRID_MPS, a)) for a in limits)
+        print(f"  throttle authority at {Va:.1f} m/s: du/dt {a_min:+.2f} (throttle 0) to "
+              f"{a_max:+.2f} m/s^2 (throttle 1)")
     for wc in (5.0, 12.0, 25.0, 50.0, 1.0 / dt):
-        lin = follower_residual(target, Vg[0], wc, dt, -math.inf, math.inf)
-        lim = follower_residual(target, Vg[0], wc, dt, a_min, a_max)
+        lin = follower_residual(target, d, Vg[0], wc, dt, None)
+        lim = follower_residual(target, d, Vg[0], wc, dt, limits)
         print(f"  ideal loop wc {wc:5.0f} rad/s: residual {lin:.3f} m/s linear, {lim:.3f} m/s within the throttle's authority")
 
 
