@@ -136,18 +136,23 @@ def test_hover_heading_turns_the_belly_toward_the_demand_line_at_a_bounded_rate(
     assert steer_heading(outer, 0.3, (0.0, 0.4), dt) == 0.3
 
 
-def test_fixed_heading_without_a_steering_rate():
+def test_the_heading_turns_only_with_a_steering_rate():
     from tailsitter_awpid.config import LandingGuidance
     from tailsitter_awpid.guidance import HoverGuidance
 
-    outer = HoverOuterLoop(kp_pos=4.0, kd_pos=3.5, max_tilt_rad=0.4)
-    cfg = LandingGuidance(kind="landing", descent_rate_mps=0.5, flare_altitude_m=3.0, touchdown_rate_mps=0.3,
-                          climb_accel_mps2=3.0, motor_cut_altitude_m=0.0, motor_cut_confirm_steps=5, outer=outer)
-    guidance = HoverGuidance(cfg, 9.81, 0.01)
-    e = upright(0.0)
-    for k in range(50):  # 5 m east of the hold point: a large demand toward the west
-        guidance.reference(0.01 * k, (0.0, 5.0 if k else 0.0, -30.0), (0.0, 0.0, 0.0), e, 0.0, 0.0)
-    assert guidance.heading == 0.0
+    def heading_after(rate_rps):
+        outer = HoverOuterLoop(kp_pos=4.0, kd_pos=3.5, max_tilt_rad=0.4, heading_rate_rps=rate_rps)
+        cfg = LandingGuidance(kind="landing", descent_rate_mps=0.5, flare_altitude_m=3.0,
+                              touchdown_rate_mps=0.3, climb_accel_mps2=3.0, motor_cut_altitude_m=0.0,
+                              motor_cut_confirm_steps=5, outer=outer)
+        guidance = HoverGuidance(cfg, 9.81, 0.01)
+        e = upright(0.0)
+        for k in range(50):  # 5 m east of the hold point: a large demand toward the west
+            guidance.reference(0.01 * k, (0.0, 5.0 if k else 0.0, -30.0), (0.0, 0.0, 0.0), e, 0.0, 0.0)
+        return guidance.heading
+
+    assert heading_after(0.0) == 0.0
+    assert abs(heading_after(1.0)) == pytest.approx(0.49, abs=0.02)  # 1 rad/s for 0.49 s
 
 
 def test_landing_stands_up_below_the_upright_altitude():

@@ -97,7 +97,7 @@ def test_back_calculation_keeps_the_clipped_part_of_an_increment():
         outputs = [pid.step(np.array([e]), np.array([0.0]))[0] for e in (0.0, -0.3, 0.3)]
         return outputs, pid.m[0]
     # clipped memory (rho = 0): the -0.2 below the limit is lost, the way back is not: 0.6
-    outputs, m = final(None)
+    outputs, _ = final(None)
     assert outputs == pytest.approx([0.1, 0.0, 0.6])
     # rho = 0.9: m = 0 + 0.9 (-0.2) = -0.18 after the dip, then -0.18 + 0.6 = 0.42
     outputs, m = final([0.9])

@@ -238,13 +238,12 @@ def x13_from_odometry_cdr(cdr: bytes) -> tuple[int, np.ndarray]:
     return stamp, np.array([px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz])
 
 
-def vector3_stamped(values: np.ndarray, t_ns: int, frame_id: str,
-                    out: Vector3Stamped | None = None) -> Vector3Stamped:
-    """Three float64 values (x, y, z) stamped ``t_ns`` (exact; ``out``: a message to refill).
+def vector3_stamped(values: np.ndarray, t_ns: int, frame_id: str) -> Vector3Stamped:
+    """Three float64 values (x, y, z) stamped ``t_ns`` (exact).
 
     For nodes of your own; the project's nodes publish :func:`vector3_stamped_cdr` (same bytes).
     """
-    msg = Vector3Stamped() if out is None else out
+    msg = Vector3Stamped()
     msg.header.stamp = to_stamp(t_ns)
     msg.header.frame_id = frame_id
     msg.vector.x, msg.vector.y, msg.vector.z = (float(v) for v in values)
@@ -286,12 +285,11 @@ def air_data_cdr(air_data: np.ndarray, t_ns: int) -> bytes:
     return vector3_stamped_cdr(air_data, t_ns, topics.BODY_FRAME)
 
 
-def imu_message(e: np.ndarray, rates: np.ndarray, specific_force: np.ndarray, t_ns: int,
-                out: Imu | None = None) -> Imu:
+def imu_message(e: np.ndarray, rates: np.ndarray, specific_force: np.ndarray, t_ns: int) -> Imu:
     """Attitude ``e`` (e0..e3), body rates (rad/s) and specific force (m/s^2), base_link_frd.
 
     For nodes of your own; the sim publishes :func:`imu_cdr` (same bytes)."""
-    msg = Imu() if out is None else out
+    msg = Imu()
     msg.header.stamp = to_stamp(t_ns)
     msg.header.frame_id = topics.BODY_FRAME
     o = msg.orientation
@@ -328,9 +326,11 @@ def imu_cdr(e: np.ndarray, rates: np.ndarray, specific_force: np.ndarray, t_ns: 
 
 # --- actuators --------------------------------------------------------------------------------
 
-def actuators_message(command: np.ndarray, t_ns: int, out: JointState | None = None) -> JointState:
-    """delta = [delta_a delta_e delta_t delta_r] answering the state stamped ``t_ns``."""
-    msg = JointState() if out is None else out
+def actuators_message(command: np.ndarray, t_ns: int) -> JointState:
+    """delta = [delta_a delta_e delta_t delta_r] answering the state stamped ``t_ns``.
+
+    For nodes of your own; awpid publishes :func:`actuators_cdr` (the same message)."""
+    msg = JointState()
     msg.header.stamp = to_stamp(t_ns)
     msg.name = list(INPUT_NAMES)
     msg.position = array.array("d", np.asarray(command, dtype=np.float64).tobytes())
@@ -397,22 +397,18 @@ def command_from_actuators(msg: JointState) -> np.ndarray:
 
 # --- arrays -----------------------------------------------------------------------------------
 
-def multiarray(values: np.ndarray, axes: Sequence[tuple[str, Sequence[str]]],
-               out: Float64MultiArray | None = None) -> Float64MultiArray:
-    """Row-major Float64MultiArray with one labelled dimension ``axis=names`` per axis
-    (``out``: a message made by this function for the same axes, refilled)."""
+def multiarray(values: np.ndarray, axes: Sequence[tuple[str, Sequence[str]]]) -> Float64MultiArray:
+    """Row-major Float64MultiArray with one labelled dimension ``axis=names`` per axis."""
     values = np.ascontiguousarray(values, dtype=np.float64)
     shape = tuple(len(names) for _, names in axes)
     if values.shape != shape:
         raise ValueError(f"array of shape {values.shape} does not match labelled axes {shape}")
-    msg = out
-    if msg is None:
-        msg = Float64MultiArray()
-        stride = int(np.prod(shape))
-        for axis, names in axes:
-            msg.layout.dim.append(MultiArrayDimension(label=f"{axis}={','.join(names)}",
-                                                      size=len(names), stride=stride))
-            stride //= len(names)
+    msg = Float64MultiArray()
+    stride = int(np.prod(shape))
+    for axis, names in axes:
+        msg.layout.dim.append(MultiArrayDimension(label=f"{axis}={','.join(names)}",
+                                                  size=len(names), stride=stride))
+        stride //= len(names)
     msg.data = array.array("d", values.tobytes())
     return msg
 
