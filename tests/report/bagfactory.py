@@ -122,9 +122,11 @@ class SyntheticRun:
 
 
 def write_run(path: Path, steps: int = 200, rate_hz: float = 100.0, seed: int = 0,
-              lost_commands: Sequence[int] = ()) -> SyntheticRun:
+              lost_commands: Sequence[int] = (), lost_gains: Sequence[int] = ()) -> SyntheticRun:
     """A cruise-like run on every project topic, 100 Hz lockstep layout, seeded noise; the
-    actuator messages of the steps ``lost_commands`` are left out (a recorder that lost them)."""
+    actuator messages of the steps ``lost_commands`` are left out (a recorder that lost them),
+    and so are the gains of the steps ``lost_gains``, the gains after them logged at the last
+    step's time (a recorder that caught up on a backlog: unstamped arrays take its latest time)."""
     from tailsitter_sim import topics as T
     from tailsitter_sim.frames import INPUT_NAMES as CHANNELS
     from tailsitter_sim.frames import STATE_NAMES, state12_from_x13, x13_from_state12
@@ -163,8 +165,12 @@ def write_run(path: Path, steps: int = 200, rate_hz: float = 100.0, seed: int = 
             Recorded(T.WNN_ESTIMATE, ns + 1, odometry(ns, x13_from_state12(estimate[k]))),
             Recorded(T.WNN_ERROR, ns + 1, multiarray(y[k] - estimate[k], [("output", STATE_NAMES)])),
             Recorded(T.REFERENCE, ns + 2, odometry(ns, x13_from_state12(reference[k]))),
-            Recorded(T.AWPID_GAINS, ns + 2, multiarray(gains[k], [("channel", CHANNELS), ("gain", ("kp", "ki", "kd"))])),
         ]
+        if k not in lost_gains:
+            late = lost_gains and k > max(lost_gains)
+            gains_log_ns = (steps - 1) * int(round(1e9 / rate_hz)) + 2 if late else ns + 2
+            recorded.append(Recorded(T.AWPID_GAINS, gains_log_ns, multiarray(
+                gains[k], [("channel", CHANNELS), ("gain", ("kp", "ki", "kd"))])))
         if k not in lost_commands:
             recorded.append(Recorded(T.ACTUATORS, ns + 3, msg(
                 "sensor_msgs/msg/JointState", header=header(ns), name=list(CHANNELS), position=delta[k],

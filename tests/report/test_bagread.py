@@ -9,7 +9,7 @@ from bagfactory import Recorded, header, msg, odometry, qos, write_bag, write_ru
 
 from tailsitter_bringup.bagread import BagError, flight_record, lost_messages, read_run
 from tailsitter_bringup.orchestrator import GraphError, recorded_flight
-from tailsitter_sim.topics import ACTUATORS
+from tailsitter_sim.topics import ACTUATORS, AWPID_GAINS
 from tailsitter_sim.frames import INPUT_NAMES, X13_NAMES, x13_from_state12
 
 
@@ -80,6 +80,13 @@ def test_lost_commands_fail_the_graph_run_loudly(tmp_path):
     assert lost_messages(read_run(lossy.path, progress=False)) == {ACTUATORS: 10}
     with pytest.raises(GraphError, match=f"lost steps.*{ACTUATORS} lacks 10"):
         recorded_flight(lossy.path, "wnn")
+
+
+def test_lost_unstamped_gains_are_counted_not_matched_by_their_log_time(tmp_path):
+    """Gains carry no stamp; after a loss they are logged at the recorder's latest time, so
+    only their count says how many are missing (stamp matching said 149 here)."""
+    lossy = write_run(tmp_path / "lossy_gains", lost_gains=range(50, 60))
+    assert lost_messages(read_run(lossy.path, progress=False)) == {AWPID_GAINS: 10}
 
 
 def test_flight_record_takes_airspeed_events_and_counters_from_their_topics(tmp_path):

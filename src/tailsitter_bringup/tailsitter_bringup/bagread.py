@@ -386,8 +386,10 @@ def lost_messages(run: RunData) -> dict[str, int]:
     stamps = stamps[:steps]
     lost = {"(every topic)": steps - len(stamps)} if len(stamps) < steps else {}
     for topic, s in series.items():
-        # unstamped arrays take their partner's stamps only when none is lost: count them too
-        missing = max(len(np.setdiff1d(stamps, s.t_ns)), len(stamps) - len(s.t_ns))
+        if topic in _MULTIARRAY:  # unstamped: after a loss their times are log times, so count
+            missing = len(stamps) - len(s.t_ns)
+        else:
+            missing = len(np.setdiff1d(stamps, s.t_ns))
         if missing > 0:
             lost[topic] = missing
     return lost
