@@ -56,16 +56,15 @@ def test_actuators_by_name_and_bad_names_named():
 
 def test_clock_imu_and_actuators_cdr_are_rclpys_messages():
     """The same message as rclpy's (rclpy does not zero CDR padding, so not always its bytes)."""
-    from sensor_msgs.msg import Imu, JointState
     for _ in range(20):
         t_ns = int(RNG.integers(0, 10**12))
         e = RNG.normal(size=4)
         rates, force, command = RNG.normal(size=3), RNG.normal(size=3), RNG.normal(size=4)
         assert ros_io.clock_cdr(t_ns) == serialize_message(ros_io.clock_message(t_ns))
-        assert deserialize_message(ros_io.imu_cdr(e, rates, force, t_ns), Imu) == \
-            ros_io.imu_message(e, rates, force, t_ns)
+        assert _same_message(ros_io.imu_cdr(e, rates, force, t_ns),
+                             ros_io.imu_message(e, rates, force, t_ns))
         cdr = ros_io.actuators_cdr(command, t_ns)
-        assert deserialize_message(cdr, JointState) == ros_io.actuators_message(command, t_ns)
+        assert _same_message(cdr, ros_io.actuators_message(command, t_ns))
         stamp, back = ros_io.stamp_and_command_from_actuators_cdr(cdr)
         assert stamp == t_ns and np.array_equal(back, command)
 
@@ -138,7 +137,7 @@ def test_odometry_cdr_fast_path_equals_rclpy(seed):
     x13 = rng.normal(size=13) * 10.0 ** rng.integers(-300, 300, size=13)
     t_ns = int(rng.integers(0, 2**40))
     cdr = ros_io.odometry_cdr(x13, t_ns)
-    assert cdr == serialize_message(ros_io.odometry_from_x13(x13, t_ns))
+    assert _same_message(cdr, ros_io.odometry_from_x13(x13, t_ns))
     stamp, decoded = ros_io.x13_from_odometry_cdr(cdr)
     assert stamp == t_ns and np.array_equal(decoded, x13)
     other = ros_io.odometry_from_x13(x13, t_ns)
@@ -180,14 +179,24 @@ def test_every_identifier_kind_has_its_estimate_topic():
         topics.identifier_estimate("kalman")
 
 
+def _same_message(cdr: bytes, msg) -> bool:
+    """``cdr`` decodes to ``msg`` and equals rclpy's bytes of it but for alignment padding
+    (which rclpy leaves uninitialised and the templates zero; for a JointState rclpy's buffer
+    also ends in 8 bytes past the message)."""
+    ours, theirs = deserialize_message(cdr, type(msg)), serialize_message(msg)
+    padding = [i for i, (a, b) in enumerate(zip(cdr, theirs)) if a != b]
+    return ours == msg and len(cdr) <= len(theirs) and all(cdr[i] == 0 for i in padding)
+
+
 def test_vector3_stamped_cdr_equals_rclpy_bit_for_bit():
-    """euler and air data go out as CDR bytes made without rclpy: the same bytes, exact back."""
+    """euler and air data go out as CDR bytes made without rclpy: the same message, exact
+    back, the same bytes but for zeroed padding."""
     t_ns = 12_340_000_000
     air_data = np.array([19.87654321, -0.0123, 1e-17])
     cdr = ros_io.air_data_cdr(air_data, t_ns)
-    assert cdr == serialize_message(ros_io.vector3_stamped(air_data, t_ns, topics.BODY_FRAME))
-    assert ros_io.euler_cdr(air_data, t_ns) == serialize_message(
-        ros_io.vector3_stamped(air_data, t_ns, topics.WORLD_FRAME))
+    assert _same_message(cdr, ros_io.vector3_stamped(air_data, t_ns, topics.BODY_FRAME))
+    assert _same_message(ros_io.euler_cdr(air_data, t_ns),
+                         ros_io.vector3_stamped(air_data, t_ns, topics.WORLD_FRAME))
     stamp, decoded = ros_io.values_from_vector3_stamped_cdr(cdr)
     assert stamp == t_ns and np.array_equal(decoded, air_data)
     long_frame = serialize_message(ros_io.vector3_stamped(air_data, t_ns, "a_longer_frame_id"))
@@ -209,26 +218,62 @@ def test_multiarray_cdr_equals_rclpy_bit_for_bit():
 
 
 class _Unacked:
-    """A publisher whose reader never acknowledges (``wait_for_all_acked`` always times out)."""
+    """A publisher whose reader never acknowledges: ``wait_for_all_acked`` sleeps its timeout
+    and returns False."""
 
-    topic_name = "/never_acked"
-
-    def __init__(self) -> None:
-        self.calls = 0
+    def __init__(self, name: str = "/never_acked") -> None:
+        self.topic_name, self.timeouts_s = name, []
 
     def wait_for_all_acked(self, timeout):
-        self.calls += 1
+        import time
+        self.timeouts_s.append(timeout.nanoseconds / 1e9)
+        time.sleep(timeout.nanoseconds / 1e9)
         return False
 
 
 def test_wait_for_acks_polls_until_the_deadline_or_give_up():
-    pub = _Unacked()
-    assert ros_io.wait_for_acks([pub], 0.35) == ["/never_acked"]
-    assert pub.calls >= 3  # in ACK_POLL_S slices, not one blocking call
+    import time
+    pubs = [_Unacked(f"/t{i}") for i in range(4)]
+    start = time.monotonic()
+    assert ros_io.wait_for_acks(pubs, 0.35) == ["/t0", "/t1", "/t2", "/t3"]
+    assert time.monotonic() - start < 0.35 + ros_io.ACK_POLL_S
+    # one pass over all publishers takes ACK_POLL_S, so a give-up is seen that fast
+    assert all(t <= ros_io.ACK_POLL_S / 4 + 1e-9 for p in pubs for t in p.timeouts_s)
     flags = iter([False, False, True])
     quick = _Unacked()
     assert ros_io.wait_for_acks([quick], 60.0, lambda: next(flags)) == ["/never_acked"]
-    assert quick.calls == 2  # gave up at the third poll, long before the deadline
+    assert len(quick.timeouts_s) == 2  # gave up at the third poll, long before the deadline
+
+
+def test_accepted_command_rejects_what_it_cannot_decode_and_the_node_lives_on():
+    """Truncated or garbled actuators bytes from a foreign publisher are a rejected input (the
+    raw subscription would otherwise raise rclpy's RMWError out of the callback)."""
+    import os
+
+    import rclpy
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+    node = ros_io.GraphNode("accept_check", context=context)
+    try:
+        good = ros_io.actuators_cdr([0.1, 0.2, 0.3, 0.4], 5)
+        stamp, command = node.accepted_command(good)
+        assert stamp == 5 and command.tolist() == [0.1, 0.2, 0.3, 0.4]
+        for bad in (good[:60], good[:8], b"", good[:12] + b"\xff" * 40):
+            assert node.accepted_command(bad)[1] is None
+        assert node.rejected_inputs == 4
+    finally:
+        node.destroy_node()
+        context.shutdown()
+
+
+def test_the_project_actuators_layout_is_read_without_rclpy(monkeypatch):
+    def no_rclpy(*_args):
+        raise AssertionError("fell back to rclpy")
+
+    monkeypatch.setattr(ros_io, "deserialize_message", no_rclpy)
+    stamp, command = ros_io.stamp_and_command_from_actuators_cdr(
+        ros_io.actuators_cdr([0.5, -0.25, 0.75, 0.0], 123))
+    assert stamp == 123 and command.tolist() == [0.5, -0.25, 0.75, 0.0]
 
 
 def test_bringups_fastdds_profile_is_read_without_parser_errors():

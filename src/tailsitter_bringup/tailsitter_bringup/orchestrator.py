@@ -47,7 +47,6 @@ MODULES = {
     topics.AWPID: "tailsitter_awpid.node",
 }
 START_ORDER = (topics.RECORDER, topics.SIM, topics.WNN_ID, topics.AWPID)
-WRITERS = (topics.SIM, topics.AWPID, topics.WNN_ID)  # stopped first; the recorder after them
 STARTUP_TIMEOUT_S = 60.0  # process start + discovery + matching, wall
 POLL_S = 0.05
 EXIT_OK, EXIT_FAILED, EXIT_CONFIG, EXIT_INTERRUPTED = 0, 1, 2, 130
@@ -156,7 +155,7 @@ def run_graph(cfg: PhaseConfig, *, out_dir: str | Path, seed: int = 0, realtime:
     processes: dict[str, NodeProcess] = {}
     wall_start = time.monotonic()
     error = None
-    code = EXIT_OK
+    code = None  # until the graph ran: a failed start gets the short stop
     try:
         for name in START_ORDER:
             processes[name] = NodeProcess(
@@ -211,7 +210,7 @@ def _stop_graph(processes: dict[str, NodeProcess], *, graceful: bool) -> None:
     get that whole wait (``graceful``); on Ctrl-C or a failure, SIGINT_TIMEOUT_S, then SIGTERM
     (which ends the wait) keeps the stop within a few seconds.
     """
-    writers = [processes[n] for n in WRITERS if n in processes]
+    writers = [p for n, p in processes.items() if n != topics.RECORDER]
     sigint_timeout_s = topics.FINISH_ACK_TIMEOUT_S + 1.0 if graceful else SIGINT_TIMEOUT_S
     stop_all(writers, sigint_timeout_s=sigint_timeout_s)
     stop_all([processes[n] for n in (topics.RECORDER,) if n in processes])

@@ -64,10 +64,11 @@ class Recorder(GraphNode):
         return on_unstamped
 
     def finish(self, executor) -> None:
-        """Take what is still queued (until DRAIN_IDLE_S without a message), close the bag."""
+        """Take what is still queued (until DRAIN_IDLE_S without a message, or SIGTERM),
+        close the bag."""
         try:
             last, idle_since = -1, time.monotonic()
-            while time.monotonic() - idle_since < DRAIN_IDLE_S:
+            while time.monotonic() - idle_since < DRAIN_IDLE_S and not self.hurry:
                 executor.spin_once(timeout_sec=0.05)
                 if self.received != last:
                     last, idle_since = self.received, time.monotonic()

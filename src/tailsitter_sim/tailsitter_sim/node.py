@@ -280,11 +280,6 @@ class SimNode(ros_io.GraphNode):
     def _exit(self) -> None:
         if self.finished.done():
             return
-        pending = ros_io.wait_for_acks([*self._pub.values(), self._events],
-                                       topics.FINISH_ACK_TIMEOUT_S, lambda: self.hurry)
-        if pending:  # a reader (the recorder) still lags: the run's check names what it lost
-            print(f"sim: not acknowledged within {topics.FINISH_ACK_TIMEOUT_S} s: "
-                  f"{', '.join(pending)}", file=sys.stderr, flush=True)
         print("result " + json.dumps(self._ending), flush=True)
         self.end(self._exit_code)
 

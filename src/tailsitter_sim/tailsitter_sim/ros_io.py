@@ -123,13 +123,16 @@ def wait_for_acks(publishers, timeout_s: float,
     """
     deadline = time.monotonic() + timeout_s
     pending = list(publishers)
-    while pending and not give_up():
-        left = deadline - time.monotonic()
-        if left <= 0.0:
-            break
-        slice_s = duration(min(ACK_POLL_S, left))
-        pending = [pub for pub in pending if not pub.wait_for_all_acked(slice_s)]
-    return [pub.topic_name for pub in pending]
+    while pending:
+        still = []
+        for pub in pending:
+            left = deadline - time.monotonic()
+            if left <= 0.0 or give_up():
+                return [p.topic_name for p in [*still, *pending[pending.index(pub):]]]
+            if not pub.wait_for_all_acked(duration(min(ACK_POLL_S / len(pending), left))):
+                still.append(pub)
+        pending = still
+    return []
 
 
 def steady_clock() -> RosClock:
@@ -211,11 +214,24 @@ def _doubles_at(cdr: bytes, strings: int) -> int:
     return _cdr_align(offset, 8)
 
 
+def _template(msg, strings: int) -> tuple[bytes, int]:
+    """(rclpy's CDR of ``msg`` with the alignment padding after its first ``strings`` strings
+    zeroed, offset of the first double after them). rclpy leaves that padding as it finds it
+    in memory, so every process would publish (and record) different bytes."""
+    cdr = bytearray(serialize_message(msg))
+    offset = 12
+    for _ in range(strings):
+        aligned = _cdr_align(offset, 4)
+        cdr[offset:aligned] = bytes(aligned - offset)
+        offset = aligned + 4 + _U32.unpack_from(cdr, aligned)[0]
+    at = _doubles_at(bytes(cdr), strings)
+    cdr[offset:at] = bytes(at - offset)
+    return bytes(cdr), at
+
+
 @lru_cache(maxsize=4)
 def _odometry_template(frame_id: str, child_frame_id: str) -> tuple[bytes, int]:
-    cdr = serialize_message(Odometry(child_frame_id=child_frame_id,
-                                     header=Header(frame_id=frame_id)))
-    return cdr, _doubles_at(cdr, 2)
+    return _template(Odometry(child_frame_id=child_frame_id, header=Header(frame_id=frame_id)), 2)
 
 
 def odometry_cdr(x13: np.ndarray, t_ns: int) -> bytes:
@@ -257,8 +273,7 @@ _VECTOR3 = struct.Struct("<3d")
 
 @lru_cache(maxsize=4)
 def _vector3_template(frame_id: str) -> tuple[bytes, int]:
-    cdr = serialize_message(Vector3Stamped(header=Header(frame_id=frame_id)))
-    return cdr, _doubles_at(cdr, 1)
+    return _template(Vector3Stamped(header=Header(frame_id=frame_id)), 1)
 
 
 def vector3_stamped_cdr(values: np.ndarray, t_ns: int, frame_id: str) -> bytes:
@@ -308,8 +323,7 @@ _RATES_AT, _FORCE_AT = 4 + 9, 4 + 9 + 3 + 9  # doubles from orientation.x (covar
 
 @lru_cache(maxsize=1)
 def _imu_template() -> tuple[bytes, int]:
-    cdr = serialize_message(Imu(header=Header(frame_id=topics.BODY_FRAME)))
-    return cdr, _doubles_at(cdr, 1)
+    return _template(Imu(header=Header(frame_id=topics.BODY_FRAME)), 1)
 
 
 def imu_cdr(e: np.ndarray, rates: np.ndarray, specific_force: np.ndarray, t_ns: int) -> bytes:
@@ -513,12 +527,14 @@ class GraphNode(Node):
         """(stamp ns, command) of a serialized actuators message (a raw subscription);
         command None when it is rejected (bad names or non-finite values: counted, a
         ``rejected_input`` event, a warning)."""
-        stamp = 0
-        try:
+        try:  # the stamp only names a rejected message (big-endian ones decode below)
             stamp = cdr_stamp_ns(cdr)
+        except (ValueError, struct.error):
+            stamp = 0
+        try:
             stamp, command = stamp_and_command_from_actuators_cdr(cdr)
-        except ValueError as exc:
-            why = str(exc)
+        except (ValueError, RuntimeError, struct.error) as exc:  # RuntimeError: rclpy's RMWError
+            why = f"cannot decode: {exc}" if not isinstance(exc, ValueError) else str(exc)
         else:
             if np.all(np.isfinite(command)):
                 return stamp, command
@@ -573,8 +589,13 @@ class GraphNode(Node):
         """Called after spinning stops (signal or :attr:`finished`), with the executor still
         usable for a last drain; release resources here. The default lets a lagging reader
         take this node's last samples (up to ``topics.FINISH_ACK_TIMEOUT_S``, unless
-        :attr:`hurry`)."""
-        wait_for_acks(list(self.publishers), topics.FINISH_ACK_TIMEOUT_S, lambda: self.hurry)
+        :attr:`hurry`) and says on stderr which topics it could not."""
+        pending = wait_for_acks(list(self.publishers), topics.FINISH_ACK_TIMEOUT_S,
+                                lambda: self.hurry)
+        if pending:  # a reader (the recorder) still lags: the run's check names what it lost
+            print(f"{self.get_name()}: not acknowledged within {topics.FINISH_ACK_TIMEOUT_S} s"
+                  f"{' (cut short)' if self.hurry else ''}: {', '.join(pending)}",
+                  file=sys.stderr, flush=True)
 
     def end(self, code: int) -> None:
         if not self.finished.done():
@@ -611,6 +632,7 @@ def run(node_factory: Callable[[], GraphNode], args: list[str] | None = None) ->
         except ValueError as exc:  # bad parameters: pydantic's message names the key
             print(f"configuration error: {exc}", file=sys.stderr, flush=True)
             return 2
+        node.hurry = stop["signal"] == signal.SIGTERM  # a SIGTERM while it was being built
         if os.environ.get("TAILSITTER_EXECUTOR", "events") == "events":
             from rclpy.experimental import EventsExecutor
             executor = EventsExecutor()
