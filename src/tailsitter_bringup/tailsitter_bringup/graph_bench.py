@@ -3,9 +3,9 @@
 - ``bare_ring(steps)``: the real ``sim``, ``wnn_id`` and ``awpid`` nodes (same topics, types,
   QoS, handshake and stepping code) with null cores that return constant arrays, so a step
   costs only the messages: the transport ceiling of the lockstep ring.
-- ``full_graph(phase)``: ``orchestrator.run_graph`` of the phase in lockstep, recorder on;
-  ``full_graph_cpu`` also its CPU per step over the node processes while it steps, and so
-  the most steps per second the machine's cores allow however the work is spread.
+- ``full_graph_cpu(phase)``: ``orchestrator.run_graph`` of the phase in lockstep, recorder
+  on: steps/s and the CPU per step over the node processes while it steps, and so the most
+  steps per second the machine's cores allow however the work is spread.
 - ``realtime_state_period(duration_s)``: a ``--realtime`` run watched from another node:
   percentiles of the wall-clock period between ``state`` messages.
 
@@ -155,21 +155,6 @@ def bare_ring(steps: int = 3000, *, executor: str = "events", timeout_s: float =
     return summary["steps"] / summary["wall_time_s"]
 
 
-def full_graph(phase: str = "cruise", duration_s: float | None = None) -> tuple[int, float]:
-    """(steps, steps/s) of a lockstep run of ``phase`` through run_graph, recorder on."""
-    from .config import load_phase
-    from .orchestrator import run_graph
-    overrides = {} if duration_s is None else {"duration_s": duration_s}
-    cfg = load_phase(phase, overrides=overrides)
-    with tempfile.TemporaryDirectory(prefix="tailsitter-graph-") as tmp:
-        result = run_graph(cfg, out_dir=Path(tmp) / "run", seed=0, progress_stream=None,
-                           handle_signals=False)
-    if result.metrics is None:
-        raise RuntimeError(f"full graph run failed: {result.error}")
-    summary = result.sim_summary
-    return summary["steps"], summary["steps"] / summary["wall_time_s"]
-
-
 def realtime_state_period(duration_s: float = 10.0, phase: str = "cruise",
                           priority: int = 0) -> dict[str, float]:
     """Wall-clock period (ms) between ``state`` messages during a ``--realtime`` run, at a
@@ -243,24 +228,28 @@ def full_graph_cpu(phase: str = "cruise") -> tuple[int, float, float]:
     cfg = load_phase(phase)
     with tempfile.TemporaryDirectory(prefix="tailsitter-graph-") as tmp:
         out_dir = Path(tmp) / "run"
-        result = {}
+        result, stop = {}, threading.Event()
         runner = threading.Thread(target=lambda: result.update(run=run_graph(
-            cfg, out_dir=out_dir, seed=0, progress_stream=None, handle_signals=False)))
+            cfg, out_dir=out_dir, seed=0, progress_stream=None, handle_signals=False,
+            stop=stop)))
         runner.start()
         samples, pids, seen = [], {}, 0
-        while runner.is_alive():
-            time.sleep(0.02)
-            if not pids and (out_dir / "logs" / "pids.json").exists():
-                pids = {k: v for k, v in json.loads((out_dir / "logs" / "pids.json").read_text())
-                        .items() if k != "domain_id"}
-            log = out_dir / "logs" / "sim.log"
-            lines = log.read_text().splitlines() if pids and log.exists() else []
-            progress = [line for line in lines if line.startswith("progress ")]
-            if len(progress) > seen:
-                seen = len(progress)
-                steps = json.loads(progress[-1][len("progress "):])["steps"]
-                samples.append((steps, sum(_cpu_s(pid) for pid in pids.values())))
-        runner.join()
+        try:
+            while runner.is_alive():
+                time.sleep(0.02)
+                if not pids and (out_dir / "logs" / "pids.json").exists():
+                    pids = {k: v for k, v in json.loads((out_dir / "logs" / "pids.json")
+                                                        .read_text()).items() if k != "domain_id"}
+                log = out_dir / "logs" / "sim.log"
+                lines = log.read_text().splitlines() if pids and log.exists() else []
+                progress = [line for line in lines if line.startswith("progress ")]
+                if len(progress) > seen:
+                    seen = len(progress)
+                    steps = json.loads(progress[-1][len("progress "):])["steps"]
+                    samples.append((steps, sum(_cpu_s(pid) for pid in pids.values())))
+        finally:  # Ctrl-C: stop the graph before its folder goes
+            stop.set()  # harmless once the run has ended
+            runner.join()
     run = result["run"]
     if run.metrics is None:
         raise RuntimeError(f"full graph run failed: {run.error}")
