@@ -213,7 +213,7 @@ def _stop_graph(processes: dict[str, NodeProcess], *, graceful: bool) -> None:
     writers = [p for n, p in processes.items() if n != topics.RECORDER]
     sigint_timeout_s = topics.FINISH_ACK_TIMEOUT_S + 1.0 if graceful else SIGINT_TIMEOUT_S
     stop_all(writers, sigint_timeout_s=sigint_timeout_s)
-    stop_all([processes[n] for n in (topics.RECORDER,) if n in processes])
+    stop_all([p for n, p in processes.items() if n == topics.RECORDER])
 
 
 def _watch(processes: dict[str, NodeProcess], progress: _Progress,

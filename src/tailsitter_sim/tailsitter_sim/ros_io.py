@@ -125,10 +125,10 @@ def wait_for_acks(publishers, timeout_s: float,
     pending = list(publishers)
     while pending:
         still = []
-        for pub in pending:
+        for i, pub in enumerate(pending):
             left = deadline - time.monotonic()
             if left <= 0.0 or give_up():
-                return [p.topic_name for p in [*still, *pending[pending.index(pub):]]]
+                return [p.topic_name for p in still + pending[i:]]
             if not pub.wait_for_all_acked(duration(min(ACK_POLL_S / len(pending), left))):
                 still.append(pub)
         pending = still
@@ -155,7 +155,7 @@ def clock_cdr(t_ns: int) -> bytes:
 def odometry_from_x13(x13: np.ndarray, t_ns: int) -> Odometry:
     """x13 = [pn pe pd u v w e0 e1 e2 e3 p q r] -> Odometry stamped ``t_ns`` (exact).
 
-    For nodes of your own; the project's nodes publish :func:`odometry_cdr` (same bytes).
+    For nodes of your own; the project's nodes publish :func:`odometry_cdr` (the same message).
     """
     x = x13.tolist() if isinstance(x13, np.ndarray) else [float(v) for v in x13]
     msg = Odometry()
@@ -224,7 +224,7 @@ def _template(msg, strings: int) -> tuple[bytes, int]:
         aligned = _cdr_align(offset, 4)
         cdr[offset:aligned] = bytes(aligned - offset)
         offset = aligned + 4 + _U32.unpack_from(cdr, aligned)[0]
-    at = _doubles_at(bytes(cdr), strings)
+    at = _cdr_align(offset, 8)
     cdr[offset:at] = bytes(at - offset)
     return bytes(cdr), at
 
@@ -257,7 +257,8 @@ def x13_from_odometry_cdr(cdr: bytes) -> tuple[int, np.ndarray]:
 def vector3_stamped(values: np.ndarray, t_ns: int, frame_id: str) -> Vector3Stamped:
     """Three float64 values (x, y, z) stamped ``t_ns`` (exact).
 
-    For nodes of your own; the project's nodes publish :func:`vector3_stamped_cdr` (same bytes).
+    For nodes of your own; the project's nodes publish :func:`vector3_stamped_cdr` (the same
+    message).
     """
     msg = Vector3Stamped()
     msg.header.stamp = to_stamp(t_ns)
@@ -303,7 +304,7 @@ def air_data_cdr(air_data: np.ndarray, t_ns: int) -> bytes:
 def imu_message(e: np.ndarray, rates: np.ndarray, specific_force: np.ndarray, t_ns: int) -> Imu:
     """Attitude ``e`` (e0..e3), body rates (rad/s) and specific force (m/s^2), base_link_frd.
 
-    For nodes of your own; the sim publishes :func:`imu_cdr` (same bytes)."""
+    For nodes of your own; the sim publishes :func:`imu_cdr` (the same message)."""
     msg = Imu()
     msg.header.stamp = to_stamp(t_ns)
     msg.header.frame_id = topics.BODY_FRAME
@@ -393,6 +394,14 @@ def stamp_and_command_from_actuators_cdr(cdr: bytes) -> tuple[int, np.ndarray]:
         return cdr_stamp_ns(cdr), np.array(_COMMAND.unpack_from(cdr, at))
     msg = deserialize_message(cdr, JointState)
     return stamp_ns(msg.header.stamp), command_from_actuators(msg)
+
+
+def _stamp_or_zero(cdr: bytes) -> int:
+    """The stamp that names a rejected message, 0 when not even that can be read."""
+    try:
+        return cdr_stamp_ns(cdr)
+    except (ValueError, struct.error):
+        return 0
 
 
 def command_from_actuators(msg: JointState) -> np.ndarray:
@@ -527,14 +536,12 @@ class GraphNode(Node):
         """(stamp ns, command) of a serialized actuators message (a raw subscription);
         command None when it is rejected (bad names or non-finite values: counted, a
         ``rejected_input`` event, a warning)."""
-        try:  # the stamp only names a rejected message (big-endian ones decode below)
-            stamp = cdr_stamp_ns(cdr)
-        except (ValueError, struct.error):
-            stamp = 0
         try:
             stamp, command = stamp_and_command_from_actuators_cdr(cdr)
-        except (ValueError, RuntimeError, struct.error) as exc:  # RuntimeError: rclpy's RMWError
-            why = f"cannot decode: {exc}" if not isinstance(exc, ValueError) else str(exc)
+        except ValueError as exc:
+            stamp, why = _stamp_or_zero(cdr), str(exc)
+        except (RuntimeError, struct.error) as exc:  # RuntimeError: rclpy's RMWError
+            stamp, why = _stamp_or_zero(cdr), f"cannot decode: {exc}"
         else:
             if np.all(np.isfinite(command)):
                 return stamp, command
