@@ -4,9 +4,9 @@
 phase in process (plant, driving identifier, controller: runner.run_inprocess) ``repeats``
 times and prints the best run, with the median cost of each component alone; the last line
 prints ``inprocess: N steps/s``. With ``--graph``, or with no flag, it then runs the ROS graph
-(tailsitter_bringup.graph_bench): the bare lockstep ring and a full lockstep run with the
-recorder, ending with ``bare ring: N steps/s``, ``full graph: N steps/s``, ``ratio: R``.
-Timings depend on the machine's load: quote them with it.
+(tailsitter_bringup.graph_bench): the bare lockstep ring, the phase flown by the three flight
+nodes alone, and a full lockstep run with the recorder, ending with ``bare ring: N steps/s``,
+``full graph: N steps/s``, ``ratio: R``. Timings depend on the machine's load: quote them with it.
 """
 from __future__ import annotations
 

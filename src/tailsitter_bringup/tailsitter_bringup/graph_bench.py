@@ -4,8 +4,11 @@
   QoS, handshake and stepping code) with null cores that return constant arrays, so a step
   costs only the messages: the transport ceiling of the lockstep ring.
 - ``full_graph_cpu(phase)``: ``orchestrator.run_graph`` of the phase in lockstep, recorder
-  on: steps/s and the CPU per step over the node processes while it steps, and so the most
-  steps per second the machine's cores allow however the work is spread.
+  on: steps/s and each node process's CPU per step while it steps (their sum bounds the steps
+  per second the machine's cores allow however the work is spread).
+- ``flight_nodes_cpu(phase)``: the same phase flown by ``sim``, ``wnn_id`` and ``awpid``
+  alone (their real cores and parameters, no recorder, so no bag and no metrics): the
+  difference to ``full_graph_cpu`` is what recording every topic costs.
 - ``realtime_state_period(duration_s)``: a ``--realtime`` run watched from another node:
   percentiles of the wall-clock period between ``state`` messages.
 
@@ -216,8 +219,61 @@ def _cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def full_graph_cpu(phase: str = "cruise") -> tuple[int, float, float]:
-    """(steps, steps/s, CPU s per step over the four node processes) of a lockstep run of
+def _cpu_per_step(samples: list[tuple[int, dict[str, float]]]) -> dict[str, float]:
+    """CPU s per step of each process between the first and the last (steps, {node: CPU s})
+    sample."""
+    if len(samples) < 2 or samples[-1][0] == samples[0][0]:
+        raise RuntimeError("run too short for two progress lines")
+    (steps0, cpu0), (steps1, cpu1) = samples[0], samples[-1]
+    return {node: (cpu1[node] - cpu0[node]) / (steps1 - steps0) for node in cpu0}
+
+
+def flight_nodes_cpu(phase: str = "cruise",
+                     timeout_s: float = 300.0) -> tuple[float, dict[str, float]]:
+    """(steps/s, {node: CPU s per step}) of a lockstep run of ``phase`` by
+    ``sim``, ``wnn_id`` and ``awpid`` alone, sampled at the sim's progress lines."""
+    from tailsitter_sim import Simulator
+    from tailsitter_sim.ros_params import params_file_text
+
+    from .config import load_phase
+    from .orchestrator import MODULES, node_parameters
+    from .runner import initial_command
+    cfg = load_phase(phase)
+    u0 = initial_command(cfg, Simulator(cfg.vehicle, cfg.sim, 0))
+    processes: list[NodeProcess] = []
+    samples: list[tuple[int, dict[str, float]]] = []
+
+    def on_line(node: str, line: str) -> None:
+        if node == topics.SIM and line.startswith("progress "):
+            samples.append((json.loads(line[len("progress "):])["steps"],
+                            {p.name: _cpu_s(p.pid) for p in processes}))
+
+    reservation = reserve_domain()
+    env = graph_environment(reservation.domain_id)
+    with tempfile.TemporaryDirectory(prefix="tailsitter-flight-") as tmp:
+        folder = Path(tmp)
+        parameters = node_parameters(cfg, seed=0, realtime=False, out_dir=folder, u0=u0,
+                                     lockstep_timeout_s=10.0)
+        try:
+            for role in RING:
+                params_file = folder / f"{role}.yaml"
+                params_file.write_text(params_file_text(
+                    {role: {**parameters[role], "graph_nodes": list(RING)}}))
+                processes.append(NodeProcess(
+                    role, MODULES[role], ["--params-file", str(params_file)], env=env,
+                    log_dir=folder / "logs", on_line=on_line))
+            finished = processes[0].wait(timeout_s)
+        finally:
+            stop_all(processes)  # also reads the sim's output to its end
+            reservation.release()
+    if not finished:
+        raise RuntimeError(f"flight nodes: sim did not finish {phase} in {timeout_s} s")
+    summary = result_of(processes[0])
+    return summary["steps"] / summary["wall_time_s"], _cpu_per_step(samples)
+
+
+def full_graph_cpu(phase: str = "cruise") -> tuple[int, float, dict[str, float]]:
+    """(steps, steps/s, {node: CPU s per step}) of a lockstep run of
     ``phase``, recorder on. The CPU is sampled at the sim's first and last progress lines
     (once a second), so start-up (imports, compilation, discovery) and shutdown are left out."""
     import threading
@@ -246,27 +302,34 @@ def full_graph_cpu(phase: str = "cruise") -> tuple[int, float, float]:
                 if len(progress) > seen:
                     seen = len(progress)
                     steps = json.loads(progress[-1][len("progress "):])["steps"]
-                    samples.append((steps, sum(_cpu_s(pid) for pid in pids.values())))
+                    samples.append((steps, {node: _cpu_s(pid) for node, pid in pids.items()}))
         finally:  # Ctrl-C: stop the graph before its folder goes
             stop.set()  # harmless once the run has ended
             runner.join()
     run = result["run"]
     if run.metrics is None:
         raise RuntimeError(f"full graph run failed: {run.error}")
-    if len(samples) < 2 or samples[-1][0] == samples[0][0]:
-        raise RuntimeError("full graph run too short for two progress lines")
-    (steps0, cpu0), (steps1, cpu1) = samples[0], samples[-1]
     summary = run.sim_summary
-    return summary["steps"], summary["steps"] / summary["wall_time_s"], (cpu1 - cpu0) / (steps1 - steps0)
+    return summary["steps"], summary["steps"] / summary["wall_time_s"], _cpu_per_step(samples)
+
+
+def _split(cpu: dict[str, float]) -> str:
+    """"2889 us (sim 740, ...)": the sum and each process's share, us per step."""
+    parts = ", ".join(f"{node} {1e6 * s:.0f}" for node, s in cpu.items())
+    return f"{1e6 * sum(cpu.values()):.0f} us ({parts})"
 
 
 def print_comparison(phase: str = "cruise") -> None:
     """The bench's graph section; its last three lines are the figures of issue 5."""
     ring = bare_ring()
-    steps, full, cpu_per_step = full_graph_cpu(phase)
+    flight, flight_cpu = flight_nodes_cpu(phase)
+    steps, full, graph_cpu = full_graph_cpu(phase)
     cores = len(os.sched_getaffinity(0))
+    cpu_per_step = sum(graph_cpu.values())
+    print(f"flight nodes alone (sim, wnn_id, awpid; no recorder): {flight:.0f} steps/s, "
+          f"cpu per step {_split(flight_cpu)}")
     print(f"full lockstep {phase} with recorder: {steps} steps")
-    print(f"cpu per step, four node processes: {1e6 * cpu_per_step:.0f} us -> "
+    print(f"cpu per step, four node processes: {_split(graph_cpu)} -> "
           f"at most {cores / cpu_per_step:.0f} steps/s on {cores} cores")
     print(f"bare ring: {ring:.0f} steps/s")
     print(f"full graph: {full:.0f} steps/s")
