@@ -10,6 +10,7 @@ class _FakeProcess:
 
     def __init__(self, name: str, log: list, others: dict) -> None:
         self.name, self.log, self.others, self.exited = name, log, others, False
+        self.returncode = None
 
     def alive(self) -> bool:
         return not self.exited
@@ -18,7 +19,7 @@ class _FakeProcess:
         writers_alive = [n for n, p in self.others.items() if n != self.name and p.alive()
                          and n != topics.RECORDER]
         self.log.append((self.name, signum, writers_alive))
-        self.exited = True
+        self.exited, self.returncode = True, 0  # the nodes exit 0 on a signal
 
     def wait(self, timeout_s: float) -> bool:
         return True

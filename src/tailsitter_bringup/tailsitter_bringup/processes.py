@@ -4,10 +4,16 @@ Each node runs as ``sys.executable -m <module> --ros-args ...`` with stdout and 
 into one pipe; a reader thread keeps the whole log in ``<log_dir>/<name>.log`` and the last
 lines in memory (shown when the node dies) and hands every line to an optional callback (the
 sim's progress lines). Stopping escalates per PID: SIGINT, then SIGTERM, then SIGKILL.
+
+A node that ends by SIGKILL (the last stage, or killed from outside) cannot release its Fast
+DDS shared-memory segment (8 MiB in /dev/shm with the project's profile); :func:`stop_all`
+then runs Fast DDS's own ``fastdds shm clean``, which removes the segments and ports whose
+owner process is gone and leaves those of live processes alone.
 """
 from __future__ import annotations
 
 import collections
+import shutil
 import signal
 import subprocess
 import sys
@@ -101,3 +107,27 @@ def stop_all(processes: list[NodeProcess], *, sigint_timeout_s: float = SIGINT_T
             p.wait(max(0.0, deadline - time.monotonic()))
     for p in processes:
         p.close()
+    if any(p.returncode == -signal.SIGKILL for p in processes):
+        ok, report = clean_shm_zombies()
+        if not ok:
+            print(f"could not remove the shared memory of a SIGKILLed node: {report}",
+                  file=sys.stderr, flush=True)
+
+
+def clean_shm_zombies() -> tuple[bool, str]:
+    """Run ``fastdds shm clean`` (Fast DDS's CLI; the ros-fastdds wheel installs it under
+    ``<venv>/tools/fastdds``, a ROS 2 install puts ``fastdds`` on PATH); (succeeded, what it
+    printed or why it could not run)."""
+    wheel_tool = Path(sys.prefix) / "tools" / "fastdds" / "fastdds.py"
+    if wheel_tool.is_file():  # its own launcher runs whatever python3 is on PATH
+        command = [sys.executable, str(wheel_tool), "shm", "clean"]
+    elif shutil.which("fastdds"):
+        command = ["fastdds", "shm", "clean"]
+    else:
+        return False, f"no fastdds CLI ({wheel_tool} or fastdds on PATH)"
+    try:
+        done = subprocess.run(command, capture_output=True, text=True, timeout=30)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        return False, f"{' '.join(command)}: {exc}"
+    report = (done.stdout + done.stderr).strip()
+    return done.returncode == 0 and "zombie segments cleaned" in report, report

@@ -1,0 +1,37 @@
+"""A SIGKILLed node's Fast DDS shared memory is removed when its graph is stopped."""
+import os
+import re
+import signal
+from pathlib import Path
+
+import pytest
+from ros_harness import DOMAIN_ID, wait_until
+
+from tailsitter_bringup.domain import graph_environment
+from tailsitter_bringup.processes import NodeProcess, stop_all
+
+SHM = Path("/dev/shm")
+SEGMENT = re.compile(r"^fastdds_[0-9a-z]{16}$")  # a participant's segment; "<name>_el" its lock
+
+pytestmark = [pytest.mark.ros, pytest.mark.skipif(not SHM.is_dir(), reason="no /dev/shm")]
+
+
+def _segments() -> set[str]:
+    return {p.name for p in SHM.iterdir() if SEGMENT.match(p.name)}
+
+
+def test_stop_all_removes_the_segments_of_a_sigkilled_node(tmp_path):
+    before = _segments()
+    # the bare ring's sim waiting for a wnn_id that never comes: alive, its segments mapped
+    node = NodeProcess("sim", "tailsitter_bringup.graph_bench",
+                       ["-p", "graph_nodes:=[sim,wnn_id]", "-p", "use_sim_time:=true"],
+                       env=graph_environment(DOMAIN_ID), log_dir=tmp_path, args=["--role", "sim"])
+    try:
+        mine = wait_until(lambda: _segments() - before, 30, "the node's shared-memory segment")
+        os.kill(node.pid, signal.SIGKILL)
+        assert node.wait(5)
+        assert mine <= _segments()  # what a SIGKILL leaves behind
+    finally:
+        stop_all([node])
+    assert not mine & _segments(), node.output_tail()
+    assert not [name for name in mine if (SHM / f"{name}_el").exists()]
