@@ -14,15 +14,19 @@ import sys
 import time
 from pathlib import Path
 
+from tailsitter_bringup.processes import clean_shm_zombies
+
 REPO = Path(__file__).resolve().parents[2]
 DOMAIN_ID = int(os.environ["ROS_DOMAIN_ID"])
 
 
-def _kill(pid: int) -> None:
+def _kill(pid: int) -> bool:
+    """SIGKILL ``pid``; False if it was already gone."""
     try:
         os.kill(pid, signal.SIGKILL)
     except ProcessLookupError:
-        pass
+        return False
+    return True
 
 
 class Bringup:
@@ -63,11 +67,14 @@ class Bringup:
         return self.popen.returncode
 
     def kill_all(self) -> None:
-        for pid in self.node_pids().values():
-            _kill(pid)
+        """SIGKILL whatever is left of the run (a failed test), and the shared memory that
+        leaves in /dev/shm."""
+        killed = [_kill(pid) for pid in self.node_pids().values()]
         if self.popen.poll() is None:
-            _kill(self.popen.pid)
+            killed.append(_kill(self.popen.pid))
             self.popen.communicate()
+        if any(killed):
+            clean_shm_zombies()
 
 
 def wait_until(predicate, timeout_s: float, what: str):
