@@ -64,6 +64,26 @@ def test_controller_step_must_match_the_sim_rate(tmp_path):
         load_phase(path)
 
 
+def test_identifier_step_must_match_the_sim_rate():
+    # the controller follows the new rate, the network's wavelet time would run at half speed
+    with pytest.raises(PhaseConfigError, match=r"identifiers\.run\.wnn\.dt_s 0\.01 s is not 1 / sim\.rate_hz"):
+        load_phase("cruise", overrides={"sim": {"rate_hz": 200.0}, "controller": {"dt_s": 0.005}})
+    cfg = load_phase("cruise", overrides={"sim": {"rate_hz": 200.0}, "controller": {"dt_s": 0.005},
+                                          "identifiers": {"run": {"wnn": {"dt_s": 0.005}}}})
+    assert cfg.identifiers.run["wnn"].dt_s == 0.005
+
+
+@pytest.mark.parametrize("edit, key", [
+    (lambda d: d["identifiers"]["run"]["wnn"].update(mu_w=float("inf")), r"identifiers\.run.*run\.wnn\.mu_w"),
+    (lambda d: d["identifiers"]["run"]["wnn"].update(persistent_signal=float("nan")), r"persistent_signal"),
+    (lambda d: d["controller"]["channels"]["delta_t"]["gains"].update(ki=float("nan")), r"delta_t.*gains\.ki"),
+    (lambda d: d.update(duration_s=float("nan")), r"duration_s"),
+])
+def test_nan_and_infinity_are_named(tmp_path, edit, key):
+    with pytest.raises(PhaseConfigError, match=key + r".*finite number"):
+        load_phase(write_variant(tmp_path, edit))
+
+
 def test_malformed_yaml_unknown_phase_and_preset(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("phase: cruise\n  oops: [\n")

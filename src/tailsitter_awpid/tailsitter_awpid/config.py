@@ -34,9 +34,10 @@ OutputName = Literal["pn", "pe", "pd", "u", "v", "w", "p", "q", "r", "phi", "the
 
 
 class StrictModel(BaseModel):
-    """Base of every config model: unknown keys are errors, values are validated on assignment."""
+    """Base of every config model: unknown keys, NaN and infinities are errors (a NaN rate
+    makes every gain and command NaN), values are validated on assignment."""
 
-    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, allow_inf_nan=False)
 
 
 class GainTriple(StrictModel):

@@ -23,7 +23,7 @@ from tailsitter_awpid.config import ControllerConfig
 from tailsitter_sim import SimConfig
 from tailsitter_sim.frames import STATE_NAMES, x13_from_state12
 from tailsitter_wnn_id.excitation import ExcitationConfig
-from tailsitter_wnn_id.factory import identifier_configs
+from tailsitter_wnn_id.factory import check_update_periods, identifier_configs
 
 PHASES = ("identification", "takeoff", "cruise", "landing")
 
@@ -33,7 +33,9 @@ class PhaseConfigError(ValueError):
 
 
 class StrictModel(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    """Unknown keys, NaN and infinities are errors."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 class InitialState(StrictModel):
@@ -163,6 +165,7 @@ class PhaseConfig(StrictModel):
             raise ValueError(f"{self.phase}: needs a 'controller' section")
         elif abs(self.controller.dt_s * self.sim.rate_hz - 1.0) > 1e-9:
             raise ValueError(f"controller.dt_s {self.controller.dt_s} differs from 1 / sim.rate_hz {1 / self.sim.rate_hz}")
+        check_update_periods(self.identifiers.run, self.sim.rate_hz, "identifiers.run")
         return self
 
     def resolved_yaml(self) -> str:

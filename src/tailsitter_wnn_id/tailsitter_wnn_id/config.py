@@ -16,7 +16,9 @@ N_INPUTS = 4
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    """Unknown keys, NaN and infinities are errors (a NaN rate would reach every estimate)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class ScalingConfig(_Strict):

@@ -29,6 +29,15 @@ def identifier_configs(section: dict, prefix: str = "identifiers") -> dict:
     return configs
 
 
+def check_update_periods(configs: dict, rate_hz: float, prefix: str = "identifiers") -> None:
+    """ValueError naming ``<prefix>.<name>.dt_s`` for a network whose update period (the time
+    argument of its wavelets) is not the sim's step 1 / ``rate_hz``."""
+    for name, config in configs.items():
+        if isinstance(config, WNNConfig) and abs(config.dt_s * rate_hz - 1.0) > 1e-9:
+            raise ValueError(f"{prefix}.{name}.dt_s {config.dt_s} s is not 1 / sim.rate_hz "
+                             f"({rate_hz} Hz)")
+
+
 def make_identifier(name: str, config=None, seed: int = 0) -> OnlineIdentifier:
     """``name`` in CONFIG_MODELS; ``config`` a matching model, a dict of its fields, or None (defaults).
 

@@ -24,10 +24,10 @@ from tailsitter_sim.frames import state12_from_x13
 from tailsitter_sim.simulator import SimConfig, Simulator
 from tailsitter_sim.trim import trim_level
 
-from .config import WNNConfig, _Strict
+from .config import _Strict
 from .evaluation import IdentificationLog, format_table
 from .excitation import ExcitationConfig, excitation_command
-from .factory import identifier_configs, make_identifier
+from .factory import check_update_periods, identifier_configs, make_identifier
 
 DEFAULT_CONFIG = Path(__file__).with_name("identification.yaml")
 
@@ -54,9 +54,7 @@ class IdentificationRun(_Strict):
     def _consistent(self) -> "IdentificationRun":
         if self.duration_s <= self.warmup_s:
             raise ValueError(f"duration_s {self.duration_s} s must exceed warmup_s {self.warmup_s} s")
-        for name, config in self.identifiers.items():
-            if isinstance(config, WNNConfig) and abs(config.dt_s * self.sim.rate_hz - 1.0) > 1e-9:
-                raise ValueError(f"identifiers.{name}.dt_s {config.dt_s} s is not 1 / sim.rate_hz ({self.sim.rate_hz} Hz)")
+        check_update_periods(self.identifiers, self.sim.rate_hz)
         return self
 
 
