@@ -1,5 +1,10 @@
-"""bringup CLI in process: exit codes 0 / 1 / 2, the run folder, the summary table."""
+"""bringup CLI in process: exit codes 0 / 1 / 2 / 130, the run folder, the summary table."""
 import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import pytest
 import yaml
@@ -30,6 +35,8 @@ def test_failed_flight_exits_1(tmp_path, capsys):
     (["--phase", "hover", "--inprocess"], "--phase"),
     (["--phase", "cruise", "--seed", "x", "--inprocess"], "--seed"),
     (["--phase", "cruise", "--duration", "0", "--inprocess"], "--duration"),
+    (["--phase", "cruise", "--duration", "inf", "--inprocess"], "--duration"),
+    (["--phase", "cruise", "--duration", "nan", "--inprocess"], "--duration"),
     (["--phase", "cruise", "--turbulence", "gale", "--inprocess"], "--turbulence"),
     (["--inprocess"], "--phase"),
 ])
@@ -54,3 +61,47 @@ def test_configuration_errors_exit_2_naming_the_input(tmp_path, capsys):
     assert main(["--phase", "cruise", "--preset", "fastest", "--inprocess"]) == 2
     assert "fastest" in capsys.readouterr().err
     assert main(["--phase", "landing", "--config", str(missing), "--inprocess"]) == 2
+
+
+def test_a_duration_shorter_than_one_step_exits_2(tmp_path, capsys):
+    assert main(["--phase", "cruise", "--duration", "1e-9", "--inprocess", "--out", str(tmp_path / "r")]) == 2
+    assert "shorter than one step" in capsys.readouterr().err
+
+
+def test_out_never_overwrites_another_run(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["--phase", "cruise", "--inprocess", "--duration", "0.5", "--out", str(out)]) == 0
+    before = (out / "metrics.json").read_text()
+    capsys.readouterr()
+    assert main(["--phase", "cruise", "--inprocess", "--duration", "1", "--out", str(out)]) == 2
+    assert "already holds a run" in capsys.readouterr().err
+    assert (out / "metrics.json").read_text() == before
+    (tmp_path / "bag").mkdir()
+    (tmp_path / "bag" / "bag_0.mcap").write_bytes(b"")  # a ROS run's recording, no metrics yet
+    assert main(["--phase", "cruise", "--inprocess", "--duration", "0.5", "--out", str(tmp_path / "bag")]) == 2
+    assert not (tmp_path / "bag" / "metrics.json").exists()
+    (tmp_path / "file").write_text("x")
+    assert main(["--phase", "cruise", "--inprocess", "--out", str(tmp_path / "file")]) == 2
+    assert "is a file" in capsys.readouterr().err
+
+
+def test_ctrl_c_in_process_exits_130_with_the_metrics_of_the_steps_flown(tmp_path):
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, str(Path(__file__).resolve().parents[2] / "bringup.py"),
+                             "--phase", "cruise", "--inprocess", "--duration", "600", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while not (out / "config.yaml").exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(3.0)  # flying by now: 60000 steps take about 10 s
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert 0 < metrics["steps"] < 60000

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import os
 import re
 import signal
 import subprocess
@@ -14,6 +15,7 @@ from replay_harness import replay_and_listen
 
 from tailsitter_bringup.bagread import iter_raw, open_bag
 from tailsitter_bringup.figures import UNITS
+from tailsitter_bringup.processes import clean_shm_zombies
 from tailsitter_sim import topics
 
 
@@ -22,13 +24,28 @@ DURATION_S = 2.5  # s; the cruise phase's identification warm-up is 2 s
 REPO = Path(__file__).resolve().parents[2]
 
 
+def _kill_nodes(pids_file: Path) -> None:
+    """SIGKILL every node of a bringup that had to be stopped (they run in their own
+    sessions), and remove the shared memory that leaves behind."""
+    pids = json.loads(pids_file.read_text()) if pids_file.exists() else {}
+    for name, pid in pids.items():
+        if name != "domain_id":
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+    clean_shm_zombies()
+
+
 @pytest.fixture(scope="module")
 def recorded_cruise(tmp_path_factory):
-    """A short lockstep cruise run through the graph, with ``bringup.py --report``. bringup
-    stops its nodes by PID; on a timeout it gets SIGINT (its clean stop), then SIGKILL."""
+    """A short lockstep cruise run through the graph, with ``bringup.py --report``, on this
+    test run's domain. bringup stops its nodes by PID; on a timeout it gets SIGINT (its clean
+    stop), then SIGKILL, and so does every node it started (``logs/pids.json``)."""
     out = tmp_path_factory.mktemp("graph") / "cruise"
     proc = subprocess.Popen([sys.executable, str(REPO / "bringup.py"), "--phase", "cruise",
-                             "--duration", str(DURATION_S), "--out", str(out), "--report"],
+                             "--duration", str(DURATION_S), "--out", str(out), "--report",
+                             "--domain-id", os.environ["ROS_DOMAIN_ID"]],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         stdout, stderr = proc.communicate(timeout=180)
@@ -40,6 +57,7 @@ def recorded_cruise(tmp_path_factory):
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait(timeout=10)
+            _kill_nodes(out / "logs" / "pids.json")
     assert proc.returncode in (0, 1), stderr
     assert (out / "report" / "report.md").is_file(), stdout + stderr
     return out, json.loads((out / "metrics.json").read_text())

@@ -198,6 +198,19 @@ def write_metadata(bag_dir: Path, summary: BagSummary) -> Path:
     return path
 
 
+def run_folder_problem(folder: Path) -> str | None:
+    """Why ``folder`` cannot take a new run (None if it can): it is a file, or it already holds
+    a run (a bag's metadata.yaml or .mcap file, or a metrics.json)."""
+    from .metrics import METRICS_FILE
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        return f"{folder} is a file, not a folder"
+    if ((folder / METADATA_FILE).exists() or any(folder.glob("*.mcap"))
+            or (folder / METRICS_FILE).exists()):
+        return f"{folder} already holds a run; choose a new folder"
+    return None
+
+
 class BagWriter:
     """Write CDR messages of table topics into ``bag_dir/<name>_0.mcap`` and its metadata.
 

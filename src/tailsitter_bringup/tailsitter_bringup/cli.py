@@ -1,7 +1,8 @@
-"""``python bringup.py --phase P [options]``: run a phase, print a summary, exit 0 / 1 / 2.
+"""``python bringup.py --phase P [options]``: run a phase, print a summary, exit 0/1/2/130.
 
 Exit codes: 0 the phase succeeded, 1 the flight failed (crash, divergence, a criterion
-missed), 2 usage or configuration error (the message names the bad input). Without
+missed), 2 usage or configuration error (the message names the bad input), 130 interrupted
+(Ctrl-C / SIGINT / SIGTERM: metrics.json covers the steps flown, if any). Without
 ``--inprocess`` the phase runs as the ROS graph (tailsitter_bringup.orchestrator.run_graph);
 with it, sim, identifiers and controller run in this process (tailsitter_bringup.runner).
 Either way ``--out DIR`` receives ``metrics.json`` and the resolved ``config.yaml``.
@@ -9,21 +10,23 @@ Either way ``--out DIR`` receives ``metrics.json`` and the resolved ``config.yam
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
 
+from .bag import run_folder_problem
 from .config import PHASES, PhaseConfigError, load_phase
 from .metrics import PAPER_TABLE7, write_metrics
 
-EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 TURBULENCE = ("none", "light", "moderate", "severe")
 
 
 def positive_float(text: str) -> float:
     value = float(text)
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    if not (value > 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
     return value
 
 
@@ -37,7 +40,8 @@ def domain_id(text: str) -> int:
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="bringup.py", description="Fly one phase of the tail-sitter SIL and report its verdict.",
-        epilog="exit codes: 0 phase succeeded, 1 flight failed, 2 usage or configuration error")
+        epilog="exit codes: 0 phase succeeded, 1 flight failed, 2 usage or configuration error, "
+               "130 interrupted")
     p.add_argument("--phase", choices=PHASES, help="shipped phase file (tailsitter_bringup/phases)")
     p.add_argument("--config", type=Path, metavar="FILE", help="a phase YAML file instead of the shipped one")
     p.add_argument("--preset", default="default", metavar="NAME",
@@ -114,14 +118,28 @@ def main(argv: list[str] | None = None) -> int:
         print(f"bringup.py: --phase {args.phase} but {args.config} is a {cfg.phase} phase", file=sys.stderr)
         return EXIT_USAGE
     out_dir = args.out or Path("runs") / f"{cfg.phase}-{time.strftime('%Y%m%d-%H%M%S', time.gmtime())}"
+    problem = run_folder_problem(out_dir)
+    if problem:  # never overwrite another run's recording or metrics
+        print(f"bringup.py: --out {problem}", file=sys.stderr)
+        return EXIT_USAGE
     if args.inprocess:
         from .runner import run_inprocess
 
         out_dir.mkdir(parents=True, exist_ok=True)
         (out_dir / "config.yaml").write_text(cfg.resolved_yaml())
-        metrics = run_inprocess(cfg, args.seed).metrics
+        try:
+            result = run_inprocess(cfg, args.seed)
+        except KeyboardInterrupt:
+            print("bringup.py: interrupted before the first step; no metrics", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        metrics = result.metrics
         write_metrics(metrics, out_dir)
-        code = EXIT_OK if metrics["verdict"] == "success" else EXIT_FAILED
+        if result.interrupted:
+            print(f"bringup.py: interrupted after {metrics['steps']} steps; metrics.json covers "
+                  "them", file=sys.stderr)
+            code = EXIT_INTERRUPTED
+        else:
+            code = EXIT_OK if metrics["verdict"] == "success" else EXIT_FAILED
     else:
         from .orchestrator import run_graph
 
@@ -136,7 +154,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.report:
             from .report import main as write_report
 
-            write_report([str(out_dir)])
+            report_code = write_report([str(out_dir)])
+            if report_code and code == EXIT_OK:  # the flight's own failure comes first
+                code = report_code
     return code
 
 

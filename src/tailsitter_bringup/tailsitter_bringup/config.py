@@ -166,6 +166,9 @@ class PhaseConfig(StrictModel):
         elif abs(self.controller.dt_s * self.sim.rate_hz - 1.0) > 1e-9:
             raise ValueError(f"controller.dt_s {self.controller.dt_s} differs from 1 / sim.rate_hz {1 / self.sim.rate_hz}")
         check_update_periods(self.identifiers.run, self.sim.rate_hz, "identifiers.run")
+        if round(self.duration_s * self.sim.rate_hz) < 1:
+            raise ValueError(f"duration_s {self.duration_s} s is shorter than one step "
+                             f"(1 / sim.rate_hz = {1 / self.sim.rate_hz} s)")
         return self
 
     def resolved_yaml(self) -> str:

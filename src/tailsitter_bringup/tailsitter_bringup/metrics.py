@@ -229,6 +229,9 @@ def compute_metrics(
     return metrics
 
 
+METRICS_FILE = "metrics.json"
+
+
 def write_metrics(metrics: dict, out_dir: Path) -> Path:
     """Write ``out_dir/metrics.json`` (NaN and inf written as null); return its path."""
     def clean(v):
@@ -240,6 +243,6 @@ def write_metrics(metrics: dict, out_dir: Path) -> Path:
             return [clean(x) for x in v]
         return v
 
-    path = Path(out_dir) / "metrics.json"
+    path = Path(out_dir) / METRICS_FILE
     path.write_text(json.dumps(clean(metrics), indent=2) + "\n")
     return path

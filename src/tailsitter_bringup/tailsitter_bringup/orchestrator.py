@@ -32,7 +32,7 @@ import numpy as np
 from tailsitter_sim import Simulator, topics
 from tailsitter_sim.ros_params import flatten, params_file_text
 
-from .bag import METADATA_FILE
+from .bag import METADATA_FILE, run_folder_problem
 from .bagread import BagError, flight_record, lost_messages, read_run
 from .config import PhaseConfig
 from .domain import graph_environment, reserve_domain
@@ -130,9 +130,9 @@ def run_graph(cfg: PhaseConfig, *, out_dir: str | Path, seed: int = 0, realtime:
     ``realtime_priority``: with ``realtime``, the sim's SCHED_FIFO priority (0: normal).
     """
     out_dir = Path(out_dir)
-    if (out_dir / METADATA_FILE).exists() or any(out_dir.glob("*.mcap")):
-        return GraphResult(EXIT_CONFIG, out_dir, error=f"--out {out_dir}: already holds a "
-                           "recording; choose a new folder")
+    problem = run_folder_problem(out_dir)
+    if problem:
+        return GraphResult(EXIT_CONFIG, out_dir, error=f"--out {problem}")
     out_dir.mkdir(parents=True, exist_ok=True)
     u0 = initial_command(cfg, Simulator(cfg.vehicle, cfg.sim, seed))
     (out_dir / "config.yaml").write_text(cfg.resolved_yaml())
@@ -177,13 +177,16 @@ def run_graph(cfg: PhaseConfig, *, out_dir: str | Path, seed: int = 0, realtime:
     if recorder is not None and recorder.returncode not in (0, -signal.SIGINT):
         error = error or (f"recorder exited {recorder.returncode}; last output:\n"
                           f"{recorder.output_tail()}")
-        code = EXIT_FAILED
+        code = EXIT_CONFIG if recorder.returncode == EXIT_CONFIG else EXIT_FAILED
     result = GraphResult(code, out_dir, error=error, sim_summary=progress.summary)
     if code == EXIT_OK or (code == EXIT_INTERRUPTED and (out_dir / METADATA_FILE).exists()):
         try:
             record = recorded_flight(out_dir, cfg.identifiers.drive)
         except GraphError as exc:
-            result.exit_code, result.error = EXIT_FAILED, str(exc)
+            if code == EXIT_INTERRUPTED:  # stopped before the recording held a whole step
+                result.error = f"{error}; no metrics: {exc}"
+            else:
+                result.exit_code, result.error = EXIT_FAILED, str(exc)
             return result
         metrics = compute_metrics(record, cfg.criteria, cfg.phase, "ros", seed,
                                   progress.summary.get("wall_time_s", wall))

@@ -31,11 +31,21 @@ from .metrics import FlightRecord, compute_metrics
 
 @dataclass
 class RunResult:
-    """A finished run: the per-step record, its metrics (metrics.json content) and config."""
+    """A finished run: the per-step record, its metrics (metrics.json content) and config;
+    ``interrupted`` when Ctrl-C ended it early (the record and metrics cover the steps flown)."""
 
     config: PhaseConfig
     record: FlightRecord
     metrics: dict
+    interrupted: bool = False
+
+
+class Interrupted(Exception):
+    """Ctrl-C during :func:`fly`; ``record`` holds the steps flown until then (None: none)."""
+
+    def __init__(self, record: FlightRecord | None) -> None:
+        super().__init__("interrupted")
+        self.record = record
 
 
 def initial_command(cfg: PhaseConfig, sim: Simulator) -> np.ndarray:
@@ -49,7 +59,8 @@ def initial_command(cfg: PhaseConfig, sim: Simulator) -> np.ndarray:
 
 
 def fly(cfg: PhaseConfig, seed: int) -> FlightRecord:
-    """Run the phase for duration_s (stops early after a crash); return the per-step record."""
+    """Run the phase for duration_s (stops early after a crash); return the per-step record.
+    Ctrl-C raises :class:`Interrupted` with the record of the steps flown."""
     sim = Simulator(cfg.vehicle, cfg.sim, seed)
     u_prev = initial_command(cfg, sim)
     sim.reset(cfg.initial_state.x13(), u_prev)
@@ -65,45 +76,59 @@ def fly(cfg: PhaseConfig, seed: int) -> FlightRecord:
     gains = np.empty((n, 4, 3)) if controller else None
     estimates = {name: np.empty((n, 12)) for name in identifiers.identifiers}
     events: list[tuple[float, str]] = []
-    k = 0
-    for k in range(n):
-        t[k] = sim.t
-        x_true[k] = sim.x13
-        x = x_meas[k] = sim.measured_x13()
-        air = sim.measured_air_data()
-        Va[k] = sim.air_data()[0]  # true airspeed for the metrics
-        y = state12_from_x13(x)
-        outputs = identifiers.update(u_prev, y)
-        for name, est in outputs.items():
-            estimates[name][k] = est.y_hat
-        sensitivity = outputs[drive].sensitivity
-        events.extend((float(t[k]), kind) for kind in identifiers.new_events())  # first guard trips
-        if controller is not None:
-            out = controller.step(t[k], x, sensitivity, air)
-            command = out.command
-            reference[k], gains[k] = out.reference, out.gains
-            events.extend((float(t[k]), name) for name in out.events)
-        else:
-            command = excitation_command(t[k], u_trim, cfg.excitation, seed)
-        commands[k] = command
-        events.extend((ev.t, ev.kind) for ev in sim.step(command))
-        u_prev = command
-        if sim.crashed:
-            break
-    m = k + 1
-    return FlightRecord(
+    m = 0  # steps flown
+    try:
+        for k in range(n):
+            t[k] = sim.t
+            x_true[k] = sim.x13
+            x = x_meas[k] = sim.measured_x13()
+            air = sim.measured_air_data()
+            Va[k] = sim.air_data()[0]  # true airspeed for the metrics
+            y = state12_from_x13(x)
+            outputs = identifiers.update(u_prev, y)
+            for name, est in outputs.items():
+                estimates[name][k] = est.y_hat
+            sensitivity = outputs[drive].sensitivity
+            events.extend((float(t[k]), kind) for kind in identifiers.new_events())  # first guard trips
+            if controller is not None:
+                out = controller.step(t[k], x, sensitivity, air)
+                command = out.command
+                reference[k], gains[k] = out.reference, out.gains
+                events.extend((float(t[k]), name) for name in out.events)
+            else:
+                command = excitation_command(t[k], u_trim, cfg.excitation, seed)
+            commands[k] = command
+            events.extend((ev.t, ev.kind) for ev in sim.step(command))
+            u_prev = command
+            m = k + 1
+            if sim.crashed:
+                break
+    except KeyboardInterrupt:
+        interrupted = True
+    else:
+        interrupted = False
+    record = FlightRecord(
         t=t[:m], x_true=x_true[:m], x_meas=x_meas[:m], commands=commands[:m], Va=Va[:m],
         reference=None if reference is None else reference[:m],
         gains=None if gains is None else gains[:m],
         estimates={name: est[:m] for name, est in estimates.items()}, events=events,
         identifier_counters=identifiers.counters(),
     )
+    if interrupted:
+        raise Interrupted(record if m else None)
+    return record
 
 
 def run_inprocess(cfg: PhaseConfig, seed: int = 0) -> RunResult:
-    """Fly the phase in process and compute its metrics (backend "inprocess")."""
+    """Fly the phase in process and compute its metrics (backend "inprocess"); after a Ctrl-C,
+    those of the steps flown (``interrupted``), or KeyboardInterrupt if none was."""
     start = time.perf_counter()
-    record = fly(cfg, seed)
+    try:
+        record, interrupted = fly(cfg, seed), False
+    except Interrupted as exc:
+        if exc.record is None:
+            raise KeyboardInterrupt from None
+        record, interrupted = exc.record, True
     wall = time.perf_counter() - start
     metrics = compute_metrics(record, cfg.criteria, cfg.phase, "inprocess", seed, wall)
-    return RunResult(cfg, record, metrics)
+    return RunResult(cfg, record, metrics, interrupted)
