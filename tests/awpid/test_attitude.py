@@ -3,15 +3,9 @@ import math
 
 import numpy as np
 import pytest
-from tailsitter_sim.frames import (
-    euler_from_quaternion,
-    quaternion_error,
-    quaternion_from_euler,
-    rotation_body_to_ned,
-    rotation_vector_from_quaternion,
-)
+from tailsitter_sim.frames import euler_from_quaternion, quaternion_from_euler, rotation_body_to_ned
 
-from tailsitter_awpid.attitude import attitude_error, rotate, rotate_inverse, tilt_from_up, yaw_of
+from tailsitter_awpid.attitude import attitude_error, multiply, rotate, rotate_inverse, tilt_from_up, yaw_of
 from tailsitter_awpid.config import HoverOuterLoop
 from tailsitter_awpid.guidance import hover_attitude, upright
 
@@ -29,8 +23,12 @@ def test_fast_path_agrees_with_frames():
         R = rotation_body_to_ned(e)
         np.testing.assert_allclose(rotate(e, v), R @ v, atol=1e-12)
         np.testing.assert_allclose(rotate_inverse(e, v), R.T @ v, atol=1e-12)
-        expected = rotation_vector_from_quaternion(quaternion_error(e_ref, e))
-        np.testing.assert_allclose(attitude_error(e, e_ref), expected, atol=1e-10)
+        rv = np.array(attitude_error(e, e_ref))
+        angle = np.linalg.norm(rv)
+        assert angle <= math.pi + 1e-12  # the short way
+        q = (math.cos(angle / 2), *(math.sin(angle / 2) * rv / angle))  # rotating e by rv in body axes ...
+        reached = np.array(multiply(e, q))
+        np.testing.assert_allclose(reached * np.sign(reached @ e_ref), e_ref, atol=1e-10)  # ... gives e_ref
         if abs(euler_from_quaternion(e)[1]) < 1.2:
             assert yaw_of(e) == pytest.approx(euler_from_quaternion(e)[2], abs=1e-12)
 

@@ -51,7 +51,7 @@ def test_adaptation_frozen_while_saturated():
     pid = make_pid(gains=(1.0, 1.0, 1.0), mu=(0.1, 0.1, 0.1), lo=-1.0, hi=1.0)
     for _ in range(5):
         pid.step(np.array([10.0]), np.array([1.0]))  # drives u to +1 at once
-    assert pid.saturated[0]
+    assert pid.u[0] == pid.u_max[0]  # on the actuator limit
     frozen = pid.gains.copy()
     pid.step(np.array([12.0]), np.array([1.0]))
     np.testing.assert_array_equal(pid.gains, frozen)

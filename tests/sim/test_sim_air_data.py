@@ -6,6 +6,7 @@ import pytest
 from pydantic import ValidationError
 
 from tailsitter_sim import SimConfig, Simulator, trim_hover, trim_level
+from tailsitter_sim.frames import rotation_body_to_ned, x13_from_state12
 
 NOISY = {"enabled": True}
 
@@ -21,7 +22,7 @@ def test_true_air_data_is_relative_to_the_wind_and_the_gust():
     sim, trim = _level(wind_ned=(0.0, 1.0, 0.0), turbulence="light")
     for _ in range(5):
         sim.step(trim.delta)
-    expected = sim.plant.air_data(sim.x13, (0.0, 1.0, 0.0), sim.gust_body)
+    expected = sim.plant.air_data(sim.x13, (0.0, 1.0, 0.0), rotation_body_to_ned(sim.x13[6:10]).T @ sim.gust_ned)
     np.testing.assert_allclose(sim.air_data(), expected, rtol=1e-13, atol=1e-15)
     np.testing.assert_array_equal(sim.measured_air_data(), sim.air_data())  # noise off
     hover = Simulator("vbat", SimConfig(wind_ned=(3.0, 0.0, 0.0)), seed=0)
@@ -56,7 +57,7 @@ def test_air_data_noise_has_its_own_stream():
 def test_measured_alpha_is_wrapped_to_the_plants_range():
     sim = Simulator("vbat", SimConfig(ground_contact=False, sensor_noise={"enabled": True, "flow_angle": 0.5}),
                     seed=0)
-    sim.reset_state12([0, 0, -10, -2, 0, 0, 0, 0, 0, 0, 0, 0])  # flying backwards: alpha = pi
+    sim.reset(x13_from_state12([0, 0, -10, -2, 0, 0, 0, 0, 0, 0, 0, 0]))  # flying backwards: alpha = pi
     alphas = []
     for _ in range(20):
         alphas.append(sim.measured_air_data()[1])

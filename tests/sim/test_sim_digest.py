@@ -13,7 +13,8 @@ import math
 
 import numpy as np
 
-from tailsitter_sim import SimConfig, Simulator, trim_hover, trim_level
+from tailsitter_sim import SimConfig, Simulator, stepping, trim_hover, trim_level
+from tailsitter_sim.frames import rotation_body_to_ned, x13_from_state12
 
 DIGEST = "91e117c7482707448907eae13745218f66d47dcdaa6c48e739ffd5a0bd99d7be"
 
@@ -26,8 +27,11 @@ def _record(sim: Simulator, commands, h: "hashlib._Hash") -> list[str]:
     for command in commands:
         events = sim.step(command)
         gyro, accel = sim.imu()
+        air_ned = np.array(sim.config.wind_ned) + sim.gust_ned
+        specific_force = stepping.specific_force(sim.x13, sim.delta, air_ned, sim.plant.params, sim.on_ground)
+        gust_body = rotation_body_to_ned(sim.x13[6:10]).T @ sim.gust_ned
         for array in (sim.x13, sim.measured_x13(), sim.state12(), sim.air_data(), sim.measured_air_data(),
-                      gyro, accel, sim.specific_force(), sim.gust_ned, sim.gust_body, sim.delta, sim.command):
+                      gyro, accel, specific_force, sim.gust_ned, gust_body, sim.delta, sim.command):
             h.update(np.ascontiguousarray(array, dtype=np.float64).tobytes())
         h.update(repr((sim.t, sim.on_ground, sim.crashed, sim.rejected_commands)).encode())
         for ev in events:
@@ -54,7 +58,7 @@ def _flights(h) -> dict[str, list[str]]:
     # hover: standing on the tail below hover throttle, then lift-off
     sim = Simulator("vbat", SimConfig(), seed=0)
     hover = trim_hover(sim.plant).delta
-    sim.reset_state12(ON_TAIL)
+    sim.reset(x13_from_state12(ON_TAIL))
     kinds["liftoff"] = _record(sim, [hover * [1, 1, 0.99, 1]] * 30 + [hover * [1, 1, 1.02, 1]] * 60, h)
     # cruise trim with doublets
     sim = Simulator("vbat", SimConfig(), seed=1)
@@ -85,7 +89,7 @@ def _flights(h) -> dict[str, list[str]]:
     kinds["touchdown"] = _record(sim, [trim.delta * [1, 1, 0.97, 1]] * 250, h)
     # a free fall from 10 m on the tail: a crash, then the flight stays ended
     sim = Simulator("vbat", SimConfig(sensor_noise={"enabled": True}), seed=5)
-    sim.reset_state12([0, 0, -10, 0, 0, 0, 0, 0, 0, 0, math.pi / 2, 0])
+    sim.reset(x13_from_state12([0, 0, -10, 0, 0, 0, 0, 0, 0, 0, math.pi / 2, 0]))
     kinds["crash"] = _record(sim, [[0.0, 0.0, 0.0, 0.0]] * 180 + [[0.0, 0.0, 1.0, 0.0]] * 5, h)
     return kinds
 

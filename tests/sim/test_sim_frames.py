@@ -1,13 +1,12 @@
-"""Frame conventions: Euler/quaternion round trips, rotation matrix, attitude error helpers."""
+"""Frame conventions: Euler/quaternion round trips, rotation matrix, quaternion product."""
 import math
 
 import numpy as np
 import pytest
 
 from tailsitter_sim.frames import (
-    euler_from_quaternion, quaternion_conjugate, quaternion_error, quaternion_from_euler,
-    quaternion_from_rotation_vector, quaternion_multiply, rotation_body_to_ned,
-    rotation_vector_from_quaternion, state12_from_x13, x13_from_state12,
+    euler_from_quaternion, quaternion_from_euler, quaternion_multiply, quaternion_tuple_from_euler,
+    rotation_body_to_ned, state12_from_x13, x13_from_state12,
 )
 
 
@@ -27,6 +26,7 @@ def test_quaternion_matches_euler_rotation_and_round_trips(euler):
     assert np.linalg.norm(e) == pytest.approx(1.0, abs=1e-15)
     np.testing.assert_allclose(rotation_body_to_ned(e), _euler_rotation(*euler), atol=1e-14)
     np.testing.assert_allclose(euler_from_quaternion(e), euler, atol=1e-12)
+    assert quaternion_tuple_from_euler(*euler) == tuple(e.tolist())  # the controller's tuple form, same bits
 
 
 def test_nose_up_90_deg_points_body_x_up():
@@ -52,12 +52,4 @@ def test_quaternion_product_composes_rotations():
     a, b = quaternion_from_euler(0.3, 0.2, -1.0), quaternion_from_euler(-0.5, 0.9, 0.4)
     np.testing.assert_allclose(rotation_body_to_ned(quaternion_multiply(a, b)),
                                rotation_body_to_ned(a) @ rotation_body_to_ned(b), atol=1e-14)
-    np.testing.assert_allclose(quaternion_multiply(a, quaternion_conjugate(a)), [1, 0, 0, 0], atol=1e-15)
-
-
-def test_attitude_error_is_singularity_free_at_90_deg_pitch():
-    e = quaternion_from_euler(0.0, math.pi / 2, 0.0)
-    e_ref = quaternion_multiply(e, quaternion_from_rotation_vector([0.0, 0.0, 0.1]))  # 0.1 rad about body z
-    np.testing.assert_allclose(rotation_vector_from_quaternion(quaternion_error(e_ref, e)), [0, 0, 0.1], atol=1e-14)
-    rv = np.array([0.3, -1.2, 2.0])
-    np.testing.assert_allclose(rotation_vector_from_quaternion(quaternion_from_rotation_vector(rv)), rv, atol=1e-14)
+    np.testing.assert_allclose(quaternion_multiply(a, (a[0], -a[1], -a[2], -a[3])), [1, 0, 0, 0], atol=1e-15)

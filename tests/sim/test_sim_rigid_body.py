@@ -7,9 +7,8 @@ import pytest
 from tailsitter_sim import Plant
 from tailsitter_sim import dynamics as dyn
 from tailsitter_sim import params as ix
-from tailsitter_sim.frames import (quaternion_error, quaternion_from_euler, quaternion_multiply,
-                                   rotation_body_to_ned, rotation_vector_from_quaternion, state12_from_x13,
-                                   x13_from_state12)
+from tailsitter_sim.frames import (quaternion_from_euler, quaternion_multiply, rotation_body_to_ned,
+                                   state12_from_x13, x13_from_state12)
 
 
 def _inertia(vehicle):
@@ -102,6 +101,7 @@ def test_theta_90_constant_rates_match_analytic_rotation(axis):
             axis_unit = omega / np.linalg.norm(omega)
             e_exact = quaternion_multiply(e_start, np.concatenate(([math.cos(angle / 2)],
                                                                    math.sin(angle / 2) * axis_unit)))
-            err = np.linalg.norm(rotation_vector_from_quaternion(quaternion_error(e_exact, x[6:10])))
+            w, *v = quaternion_multiply((x[6], -x[7], -x[8], -x[9]), e_exact)  # conj(e) * e_exact
+            err = 2.0 * math.atan2(math.sqrt(v[0] ** 2 + v[1] ** 2 + v[2] ** 2), abs(w))  # its angle, rad
             assert err < 1e-6, (k, err)
     np.testing.assert_allclose(x[10:13], omega, atol=1e-12)

@@ -21,7 +21,7 @@ def _hovering(pd=-10.0, **config):
 
 def test_standing_on_the_tail_at_zero_throttle_for_10_s():
     sim = Simulator("vbat", SimConfig(), seed=0)
-    sim.reset_state12(ON_TAIL)
+    sim.reset(x13_from_state12(ON_TAIL))
     events = [ev for _ in range(1000) for ev in sim.step([0.0, 0.0, 0.0, 0.0])]
     assert events == []
     assert abs(sim.x13[2]) < 0.01
@@ -32,7 +32,7 @@ def test_standing_on_the_tail_at_zero_throttle_for_10_s():
 def test_lifts_off_above_hover_throttle_and_stays_below_it():
     sim = Simulator("vbat", SimConfig(), seed=0)
     hover = trim_hover(sim.plant).delta
-    sim.reset_state12(ON_TAIL)
+    sim.reset(x13_from_state12(ON_TAIL))
     for _ in range(100):
         assert sim.step(hover * [1, 1, 0.99, 1]) == []
     events = [ev for _ in range(100) for ev in sim.step(hover * [1, 1, 1.01, 1])]
@@ -104,7 +104,7 @@ def test_touchdown_settles_without_bounce():
 
 def test_fast_or_tilted_ground_contact_is_a_crash():
     sim = Simulator("vbat", SimConfig(), seed=0)
-    sim.reset_state12([0, 0, -10, 0, 0, 0, 0, 0, 0, 0, math.pi / 2, 0])
+    sim.reset(x13_from_state12([0, 0, -10, 0, 0, 0, 0, 0, 0, 0, math.pi / 2, 0]))
     events = [ev for _ in range(300) for ev in sim.step([0, 0, 0, 0])]
     assert [ev.kind for ev in events] == ["crash"]
     assert events[0].values["vertical_speed"] > 1.5
@@ -114,7 +114,7 @@ def test_fast_or_tilted_ground_contact_is_a_crash():
     assert np.array_equal(sim.x13, x_after)  # a crash ends the flight
 
     level = Simulator("vbat", SimConfig(), seed=0)
-    level.reset_state12([0, 0, -0.05, 7.2, 0, 0, 0, 0, 0, 0, 0, 0])
+    level.reset(x13_from_state12([0, 0, -0.05, 7.2, 0, 0, 0, 0, 0, 0, 0, 0]))
     kinds = [ev.kind for _ in range(100) for ev in level.step([0, 0, 0, 0])]
     assert kinds == ["crash"] and level.crashed  # belly landing: not upright
 
@@ -122,12 +122,12 @@ def test_fast_or_tilted_ground_contact_is_a_crash():
 def test_reset_rejects_states_in_or_moving_on_the_ground():
     sim = Simulator("vbat", SimConfig(), seed=0)
     with pytest.raises(ValueError, match="below the ground"):
-        sim.reset_state12([0, 0, 1, 0, 0, 0, 0, 0, 0, 0, math.pi / 2, 0])
+        sim.reset(x13_from_state12([0, 0, 1, 0, 0, 0, 0, 0, 0, 0, math.pi / 2, 0]))
     with pytest.raises(ValueError, match="at rest"):
-        sim.reset_state12([0, 0, 0, 5, 0, 0, 0, 0, 0, 0, math.pi / 2, 0])  # Table 5 as printed
+        sim.reset(x13_from_state12([0, 0, 0, 5, 0, 0, 0, 0, 0, 0, math.pi / 2, 0]))  # Table 5 as printed
     with pytest.raises(ValueError, match="x13"):
         sim.reset(np.full(13, np.nan))
-    Simulator("vbat", SimConfig(ground_contact=False)).reset_state12([0, 0, 10, 7.2, 0, 0, 0, 0, 0, 0, 0, 0])
+    Simulator("vbat", SimConfig(ground_contact=False)).reset(x13_from_state12([0, 0, 10, 7.2, 0, 0, 0, 0, 0, 0, 0, 0]))
 
 
 def test_sim_config_names_bad_keys():
@@ -158,7 +158,7 @@ def test_same_seed_same_numbers_bit_for_bit_and_seeds_differ():
 
 def test_measured_state_is_drawn_once_per_step():
     sim = Simulator("vbat", SimConfig(sensor_noise={"enabled": True, "position": 0.5}), seed=1)
-    sim.reset_state12([0, 0, -10, 7, 0, 0, 0, 0, 0, 0, 0, 0])
+    sim.reset(x13_from_state12([0, 0, -10, 7, 0, 0, 0, 0, 0, 0, 0, 0]))
     m1, m2 = sim.measured_x13(), sim.measured_x13()
     assert np.array_equal(m1, m2)
     assert not np.array_equal(m1[0:3], sim.x13[0:3])
@@ -171,7 +171,7 @@ def test_measured_state_is_drawn_once_per_step():
 
 def test_free_fall_imu_reads_zero_specific_force():
     sim = Simulator("vbat", SimConfig(ground_contact=False), seed=0)
-    sim.reset_state12([0, 0, -10, 0, 0, 0, 0.1, 0.2, 0.3, 0, 0, 0])
+    sim.reset(x13_from_state12([0, 0, -10, 0, 0, 0, 0.1, 0.2, 0.3, 0, 0, 0]))
     gyro, accel = sim.imu()
     np.testing.assert_array_equal(gyro, [0.1, 0.2, 0.3])
     np.testing.assert_allclose(accel, 0.0, atol=1e-12)  # at rest in the air: no aero, no thrust

@@ -4,7 +4,17 @@ import math
 import numpy as np
 
 from tailsitter_sim import Plant, stepping
-from tailsitter_sim.frames import quaternion_from_rotation_vector, quaternion_multiply
+from tailsitter_sim.frames import quaternion_multiply
+
+
+def _quaternion_from_rotation_vector(rv) -> np.ndarray:
+    """Unit quaternion of a rotation vector (axis * angle, rad), numpy, normalised near zero."""
+    rv = np.asarray(rv, dtype=float)
+    angle = math.sqrt(float(rv @ rv))
+    if angle < 1e-12:
+        q = np.concatenate(([1.0], 0.5 * rv))
+        return q / np.linalg.norm(q)
+    return np.concatenate(([math.cos(angle / 2)], math.sin(angle / 2) * rv / angle))
 
 
 def test_screen_command_clips_like_numpy_and_rejects_non_finite():
@@ -22,7 +32,7 @@ def test_screen_command_clips_like_numpy_and_rejects_non_finite():
         assert not finite
 
 
-def test_noisy_measurements_match_the_frames_functions_for_large_tiny_and_zero_attitude_noise():
+def test_noisy_measurements_match_numpy_for_large_tiny_and_zero_attitude_noise():
     rng = np.random.default_rng(1)
     for attitude in (0.002, 1e-14, 0.0):
         sigma_state = np.array([0.02, 0.05, attitude, 0.002, 0.05])
@@ -37,7 +47,7 @@ def test_noisy_measurements_match_the_frames_functions_for_large_tiny_and_zero_a
             expected = x.copy()
             expected[0:3] += sigma_state[0] * n[0:3]
             expected[3:6] += sigma_state[1] * n[3:6]
-            expected[6:10] = quaternion_multiply(x[6:10], quaternion_from_rotation_vector(attitude * n[6:9]))
+            expected[6:10] = quaternion_multiply(x[6:10].tolist(), _quaternion_from_rotation_vector(attitude * n[6:9]).tolist())
             expected[10:13] += sigma_state[3] * n[9:12]
             assert measured.tobytes() == expected.tobytes()
             assert gyro.tobytes() == expected[10:13].tobytes()

@@ -12,17 +12,17 @@ SIGMA_U, _, SIGMA_W = low_altitude_dryden("light", 10.0)[0]  # 1.46 and 0.77 m/s
 
 
 def _gusts_at_rest_on_the_ground(theta, steps=20_000, **config):
-    """gust_body of ``steps`` 10 Hz samples (2000 s) with the vehicle held on the ground at pitch theta.
+    """The gust in body axes of ``steps`` 10 Hz samples (2000 s) with the vehicle held on the ground at pitch theta.
 
     The ground holds the state, so the attitude is exact; the filters are discretised exactly,
     so their statistics do not depend on the 10 Hz period.
     """
     sim = Simulator("vbat", SimConfig(rate_hz=10.0, substeps=1, turbulence="light", **config), seed=3)
-    sim.reset_state12([0, 0, 0, 0, 0, 0, 0, 0, 0, 0, theta, 0])
+    sim.reset(x13_from_state12([0, 0, 0, 0, 0, 0, 0, 0, 0, 0, theta, 0]))
     samples = []
     for _ in range(steps):
         sim.step([0, 0, 0, 0])
-        samples.append(sim.gust_body)
+        samples.append(rotation_body_to_ned(sim.x13[6:10]).T @ sim.gust_ned)  # the gust in body axes
     assert sim.on_ground
     return np.array(samples)
 
@@ -78,6 +78,6 @@ def test_gust_enters_in_ned_whatever_the_attitude():
     sim = Simulator("vbat", SimConfig(turbulence="moderate", ground_contact=False), seed=2)
     sim.reset(x13_from_state12([0, 0, -10, 1, 0, 0, 0, 0, 0, 0.3, 1.0, 2.0]))
     v_ned = rotation_body_to_ned(sim.x13[6:10]) @ sim.x13[3:6]
-    Va, _, _ = sim.plant.air_data(sim.x13, gust_body=sim.gust_body)
+    Va, _, _ = sim.plant.air_data(sim.x13, gust_body=rotation_body_to_ned(sim.x13[6:10]).T @ sim.gust_ned)
     assert Va == pytest.approx(np.linalg.norm(v_ned - sim.gust_ned), rel=1e-14)
     assert Va == pytest.approx(sim.plant.air_data(sim.x13, wind_ned=sim.gust_ned)[0], rel=1e-14)

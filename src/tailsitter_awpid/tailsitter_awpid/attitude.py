@@ -2,12 +2,17 @@
 
 Quaternions are scalar-first ``e = (e0, e1, e2, e3)`` rotating body FRD to NED, as in x13
 (docs/architecture.md). These run every controller step (100 Hz, inside a loop that must do
-thousands of steps per second), so they work on plain float tuples; the general-purpose
-array versions are tailsitter_sim.frames', and tests/awpid check that both agree.
+thousands of steps per second), so they work on plain float tuples. ``multiply`` (Hamilton
+product) and ``from_euler`` (ZYX Euler angles to quaternion) are tailsitter_sim.frames'
+tuple functions, so each formula has one place; the rotations here and the array rotation
+matrix of tailsitter_sim.frames are checked against each other in tests/awpid.
 """
 from __future__ import annotations
 
 import math
+
+from tailsitter_sim.frames import quaternion_multiply as multiply
+from tailsitter_sim.frames import quaternion_tuple_from_euler as from_euler
 
 Quat = tuple[float, float, float, float]
 Vec3 = tuple[float, float, float]
@@ -29,18 +34,6 @@ def rotate(e: Quat, v: Vec3) -> Vec3:
 def rotate_inverse(e: Quat, v: Vec3) -> Vec3:
     """v_body of a NED vector v (rotation by the conjugate)."""
     return rotate((e[0], -e[1], -e[2], -e[3]), v)
-
-
-def multiply(a: Quat, b: Quat) -> Quat:
-    """Hamilton product a * b (rotation b first, then a)."""
-    a0, a1, a2, a3 = a
-    b0, b1, b2, b3 = b
-    return (
-        a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
-        a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
-        a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1,
-        a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0,
-    )
 
 
 def attitude_error(e: Quat, e_ref: Quat) -> Vec3:
@@ -67,19 +60,6 @@ def tilt_from_up(b: Vec3) -> Quat:
     w, x, y = 1.0 - b[2], b[1], -b[0]
     n = math.sqrt(w * w + x * x + y * y)
     return (w / n, x / n, y / n, 0.0)
-
-
-def from_euler(phi: float, theta: float, psi: float) -> Quat:
-    """Unit quaternion (body FRD -> NED) of ZYX Euler angles in rad (B&M appendix B)."""
-    cph, sph = math.cos(phi / 2), math.sin(phi / 2)
-    cth, sth = math.cos(theta / 2), math.sin(theta / 2)
-    cps, sps = math.cos(psi / 2), math.sin(psi / 2)
-    return (
-        cps * cth * cph + sps * sth * sph,
-        cps * cth * sph - sps * sth * cph,
-        cps * sth * cph + sps * cth * sph,
-        sps * cth * cph - cps * sth * sph,
-    )
 
 
 def yaw_of(e: Quat) -> float:

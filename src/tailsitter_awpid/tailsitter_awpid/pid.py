@@ -79,11 +79,6 @@ class AdaptiveIncrementalPID:
         self.e1: np.ndarray | None = None  # e(k-1); None until the first step
         self.e2: np.ndarray | None = None  # e(k-2)
 
-    @property
-    def saturated(self) -> np.ndarray:
-        """(n,) bool: the last output sits on an actuator limit."""
-        return (self.u <= self.u_min) | (self.u >= self.u_max)
-
     def hold_at_lower_limit(self, channel: int) -> None:
         """Force a channel's output to its lower limit; its next increment starts from there."""
         self.u[channel] = self.m[channel] = self.u_min[channel]

@@ -9,8 +9,12 @@ Conventions (docs/architecture.md, DESIGN.md section 3):
 - ``y12 = [pn pe pd u v w p q r phi theta psi]``: the paper's output vector, ZYX Euler angles.
 - ``delta = [delta_a delta_e delta_t delta_r]``: surfaces in rad, throttle 0..1.
 
-All functions take and return numpy float arrays; none imports ROS. The Euler conversions run
-compiled (``jit.exact_jit``) with the same results as CPython's math on floats.
+All functions take numpy float arrays (or sequences) and return arrays, except
+``quaternion_tuple_from_euler`` and ``quaternion_multiply``, which return tuples of floats
+because the controller's scalar fast path (``tailsitter_awpid.attitude``) uses them; none
+imports ROS. The quaternion-to-Euler conversion runs compiled (``jit.exact_jit``) with the
+same results as CPython's math on floats. The attitude error the controller and the metrics
+use is ``tailsitter_awpid.attitude.attitude_error``.
 """
 from __future__ import annotations
 
@@ -49,15 +53,20 @@ def as_vector(value, n: int, name: str) -> np.ndarray:
 
 def quaternion_from_euler(phi: float, theta: float, psi: float) -> np.ndarray:
     """Unit quaternion [e0 e1 e2 e3] (body FRD -> NED) of ZYX Euler angles in rad (B&M appendix B)."""
+    return np.array(quaternion_tuple_from_euler(phi, theta, psi))
+
+
+def quaternion_tuple_from_euler(phi: float, theta: float, psi: float) -> tuple[float, float, float, float]:
+    """``quaternion_from_euler`` as a tuple of floats (the controller's scalar fast path uses it)."""
     cph, sph = math.cos(phi / 2), math.sin(phi / 2)
     cth, sth = math.cos(theta / 2), math.sin(theta / 2)
     cps, sps = math.cos(psi / 2), math.sin(psi / 2)
-    return np.array([
+    return (
         cps * cth * cph + sps * sth * sph,
         cps * cth * sph - sps * sth * cph,
         cps * sth * cph + sps * cth * sph,
         sps * cth * cph - cps * sth * sph,
-    ])
+    )
 
 
 def euler_from_quaternion(e) -> np.ndarray:
@@ -88,54 +97,20 @@ def rotation_body_to_ned(e) -> np.ndarray:
     ])
 
 
-def quaternion_multiply(a, b) -> np.ndarray:
-    """Hamilton product a * b of scalar-first quaternions (rotation b first, then a)."""
-    a0, a1, a2, a3 = _floats(a)
-    b0, b1, b2, b3 = _floats(b)
-    return np.array([
+def quaternion_multiply(a, b) -> tuple[float, float, float, float]:
+    """Hamilton product a * b of scalar-first quaternions (rotation b first, then a), as a tuple.
+
+    Plain float arithmetic on the four elements of each (tuples or arrays): the controller's
+    scalar fast path (``tailsitter_awpid.attitude.multiply``) is this function.
+    """
+    a0, a1, a2, a3 = a
+    b0, b1, b2, b3 = b
+    return (
         a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
         a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
         a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1,
         a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0,
-    ])
-
-
-def quaternion_conjugate(e) -> np.ndarray:
-    """Conjugate (the inverse of a unit quaternion): [e0 -e1 -e2 -e3]."""
-    return np.array([e[0], -e[1], -e[2], -e[3]], dtype=float)
-
-
-def quaternion_error(e_ref, e) -> np.ndarray:
-    """Attitude error quaternion q_err = conj(e) * e_ref, expressed in the current body frame.
-
-    Rotating the body by q_err brings it onto the reference. Sign-fixed to the short way
-    (q_err[0] >= 0). Singularity-free: use ``rotation_vector_from_quaternion`` to turn it into
-    a body-axis error (rad) for roll/pitch/yaw-rate channels.
-    """
-    q = quaternion_multiply(quaternion_conjugate(e), e_ref)
-    return q if q[0] >= 0 else -q
-
-
-def rotation_vector_from_quaternion(q) -> np.ndarray:
-    """Rotation vector (axis * angle, rad) of a unit quaternion; angle in [0, pi] for q0 >= 0."""
-    q = np.asarray(q, dtype=float)
-    if q[0] < 0:
-        q = -q
-    s = math.sqrt(q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-    if s < 1e-12:
-        return 2.0 * q[1:4]
-    angle = 2.0 * math.atan2(s, q[0])
-    return q[1:4] * (angle / s)
-
-
-def quaternion_from_rotation_vector(rv) -> np.ndarray:
-    """Unit quaternion of a rotation vector (axis * angle, rad)."""
-    rv = np.asarray(rv, dtype=float)
-    angle = math.sqrt(float(rv @ rv))
-    if angle < 1e-12:
-        q = np.concatenate(([1.0], 0.5 * rv))
-        return q / np.linalg.norm(q)
-    return np.concatenate(([math.cos(angle / 2)], math.sin(angle / 2) * rv / angle))
+    )
 
 
 def x13_from_state12(y12) -> np.ndarray:

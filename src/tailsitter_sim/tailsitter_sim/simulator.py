@@ -146,20 +146,11 @@ class Simulator:
             self._set_gust(self._gust.gust)
         self._measure()
 
-    def reset_state12(self, y12, delta=None) -> None:
-        """``reset`` from the paper's 12-state initial conditions [pn pe pd u v w p q r phi theta psi]."""
-        self.reset(x13_from_state12(y12), delta)
-
     # ------------------------------------------------------------------ outputs
     @property
     def t(self) -> float:
         """Simulated time, s (step count / rate, no accumulated rounding)."""
         return self.step_count / self.config.rate_hz
-
-    @property
-    def gust_body(self) -> np.ndarray:
-        """This step's Dryden gust in body FRD axes at the current attitude, m/s."""
-        return rotation_body_to_ned(self.x13[QUATERNION]).T @ self.gust_ned
 
     def state12(self) -> np.ndarray:
         """The true state as the paper's 12-vector."""
@@ -184,10 +175,6 @@ class Simulator:
     def imu(self) -> tuple[np.ndarray, np.ndarray]:
         """(gyro rad/s, specific force m/s^2), body FRD, with this step's noise if enabled."""
         return self._gyro.copy(), self._accel.copy()
-
-    def specific_force(self) -> np.ndarray:
-        """True specific force (non-gravitational force / mass), m/s^2, body FRD."""
-        return stepping.specific_force(self.x13, self.delta, self._air_ned, self._params, self.on_ground)
 
     # ------------------------------------------------------------------ stepping
     def step(self, command) -> list[Event]:
