@@ -23,11 +23,13 @@ def test_holding_the_trim_inputs_10_s_stays_on_the_trimmed_path():
     trim = trim_level(VBAT, 7.2)
     v_ned = rotation_body_to_ned(trim.x13[6:10]) @ trim.x13[3:6]
     assert abs(v_ned[2]) < 1e-12  # level path
+    # drift measured 1.6e-12 m; an acceleration of 1e-9 m/s^2 (the residual bound above) would
+    # drift 5e-8 m in 10 s, while throttle off by 1e-3 drifts 0.10 m and delta_e off by 1e-4 0.016 m
     x, dt = trim.x13.copy(), 0.005
     for k in range(1, 2001):
         x = VBAT.rk4_step(x, trim.delta, dt)
-        assert np.linalg.norm(x[0:3] - (trim.x13[0:3] + v_ned * k * dt)) < 0.5
-    assert np.linalg.norm(x[0:3] - (trim.x13[0:3] + v_ned * 10.0)) < 0.5
+        assert np.linalg.norm(x[0:3] - (trim.x13[0:3] + v_ned * k * dt)) < 1e-6
+    assert np.linalg.norm(x[0:3] - (trim.x13[0:3] + v_ned * 10.0)) < 1e-6
 
 
 def test_vbat_hover_trim():
