@@ -58,7 +58,11 @@ class GuardConfig(_Strict):
 
 
 class RemediesConfig(_Strict):
-    """The paper's remedies for its transients (sections 5 and 6), all off by default."""
+    """The paper's remedies for its transients (sections 5 and 6) and the LMS stability bound.
+
+    The paper's remedies (error filter, rate ramp, step bound, decay, normalised LMS) are off
+    by default; ``stability_limit`` is on by default (1.0; 0 turns it off), docs/wnn.md.
+    """
 
     error_filter_alpha: float = Field(
         0.0, ge=0.0, lt=1.0, description="first-order low-pass on the error used for learning: e_f = alpha e_f + (1 - alpha) e (0 = off)"
