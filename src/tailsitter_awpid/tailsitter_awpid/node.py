@@ -93,6 +93,10 @@ class PhaseCommandCore:
                                                        self.seed))
 
 
+def _sensitivity_from_cdr(cdr: bytes) -> np.ndarray:
+    return ros_io.array_from_multiarray_cdr(cdr, ros_io.SENSITIVITY_AXES)
+
+
 class AwpidNode(ros_io.GraphNode):
     def __init__(self, make_core: Callable[[ros_io.GraphNode], ControllerCore]) -> None:
         super().__init__(topics.AWPID)
@@ -110,17 +114,22 @@ class AwpidNode(ros_io.GraphNode):
         self.start_ready_check()
 
     def _on_state(self, cdr: bytes) -> None:
-        self._states.append(ros_io.x13_from_odometry_cdr(cdr))
-        self._drain()
+        state = self.decoded(topics.STATE_MEASURED, ros_io.x13_from_odometry_cdr, cdr)
+        if state is not None:
+            self._states.append(state)
+            self._drain()
 
     def _on_sensitivity(self, cdr: bytes) -> None:
-        self._sensitivities.append(ros_io.array_from_multiarray_cdr(cdr, ros_io.SENSITIVITY_AXES))
-        self._drain()
+        sensitivity = self.decoded(topics.WNN_SENSITIVITY, _sensitivity_from_cdr, cdr)
+        if sensitivity is not None:
+            self._sensitivities.append(sensitivity)
+            self._drain()
 
     def _on_air_data(self, cdr: bytes) -> None:
-        stamp, air_data = ros_io.values_from_vector3_stamped_cdr(cdr)
-        self._air_data[stamp] = air_data
-        self._drain()
+        stamped = self.decoded(topics.AIR_DATA_MEASURED, ros_io.values_from_vector3_stamped_cdr, cdr)
+        if stamped is not None:
+            self._air_data[stamped[0]] = stamped[1]
+            self._drain()
 
     def _drain(self) -> None:
         while self._states and self._sensitivities and self._states[0][0] in self._air_data:

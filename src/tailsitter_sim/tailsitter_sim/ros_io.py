@@ -546,11 +546,24 @@ class GraphNode(Node):
             if np.all(np.isfinite(command)):
                 return stamp, command
             why = f"non-finite command {command.tolist()}"
-        self.rejected_inputs += 1
-        self.event("rejected_input", stamp / NS_PER_S, topic=topics.ACTUATORS, reason=why,
-                   count=self.rejected_inputs)
-        self.get_logger().warning(f"rejected actuator command stamped {stamp} ns: {why}")
+        self._reject(topics.ACTUATORS, stamp, why)
         return stamp, None
+
+    def decoded(self, topic_name: str, decode: Callable[[bytes], object], cdr: bytes):
+        """``decode(cdr)`` of a raw subscription's message, or None when it cannot be decoded
+        (a foreign publisher's truncated or garbled bytes: counted, a ``rejected_input`` event,
+        a warning), so that bad input does not end the node."""
+        try:
+            return decode(cdr)
+        except (ValueError, struct.error) as exc:
+            self._reject(topic_name, _stamp_or_zero(cdr), f"cannot decode: {exc}")
+            return None
+
+    def _reject(self, topic_name: str, stamp: int, why: str) -> None:
+        self.rejected_inputs += 1
+        self.event("rejected_input", stamp / NS_PER_S, topic=topic_name, reason=why,
+                   count=self.rejected_inputs)
+        self.get_logger().warning(f"rejected {topic_name} message stamped {stamp} ns: {why}")
 
     def event(self, kind: str, t_s: float | None = None, **detail) -> None:
         self._events.publish(event_message(kind, self.get_name(), t_s, **detail))

@@ -108,7 +108,8 @@ def noisy_measurements(x, accel, air, n, n_air, sigma_state, sigma_air):
     five standard deviations (m, m/s, rad, rad/s, m/s^2). The attitude noise rotates the true
     quaternion by the rotation vector sigma n (axis * angle, rad): e_meas = e * q(sigma n).
     ``n_air`` are 3 draws for [Va alpha beta], ``sigma_air`` their deviations (m/s, rad, rad);
-    the caller wraps alpha. Same operations, same order as the numpy code of ``frames``.
+    the caller wraps alpha. The quaternion product is ``frames.quaternion_multiply``'s, in the
+    same order; tests/sim/test_sim_stepping.py checks the whole against numpy.
     """
     position, velocity, attitude, rates, accel_sigma = (sigma_state[0], sigma_state[1], sigma_state[2],
                                                         sigma_state[3], sigma_state[4])
@@ -120,7 +121,7 @@ def noisy_measurements(x, accel, air, n, n_air, sigma_state, sigma_air):
         measured[i] = x[i] + position * n[i]
         measured[3 + i] = x[3 + i] + velocity * n[3 + i]
         measured[10 + i] = x[10 + i] + rates * n[9 + i]
-    # quaternion of the rotation vector (frames.quaternion_from_rotation_vector)
+    # quaternion of the rotation vector: [cos(angle/2), sin(angle/2) r / angle]
     r0, r1, r2 = attitude * n[6], attitude * n[7], attitude * n[8]
     angle = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
     if angle < 1e-12:  # [1, r/2] has norm 1.0 to the last bit here

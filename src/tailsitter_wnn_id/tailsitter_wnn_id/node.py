@@ -117,8 +117,10 @@ class WnnIdNode(ros_io.GraphNode):
                        counters=self.core.counters())
 
     def _on_state(self, cdr: bytes) -> None:
-        self._states.append(ros_io.x13_from_odometry_cdr(cdr))
-        self._drain()
+        state = self.decoded(topics.STATE_MEASURED, ros_io.x13_from_odometry_cdr, cdr)
+        if state is not None:
+            self._states.append(state)
+            self._drain()
 
     def _drain(self) -> None:
         """Answer every queued state whose u(k-1) is known."""
