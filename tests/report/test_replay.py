@@ -146,3 +146,42 @@ def test_a_type_without_python_package_is_rejected_naming_it(tmp_path):
         writer.write(conn, 1, store.serialize_cdr(gadget, "nowhere_msgs/msg/Gadget"))
     with pytest.raises(BagError, match="nowhere_msgs/msg/Gadget"):
         replay(ReplayOptions(run_dir=tmp_path / "custom"))
+
+
+@pytest.mark.parametrize("flag, value", [("--start", "nan"), ("--start", "-1"), ("--start", "1e300"),
+                                         ("--duration", "inf"), ("--duration", "0"),
+                                         ("--rate", "nan"), ("--rate", "0"), ("--delay", "inf")])
+def test_a_bad_number_exits_2_naming_its_flag(short_bag, capsys, flag, value):
+    from tailsitter_bringup.replay import main
+
+    bag, _ = short_bag
+    with pytest.raises(SystemExit) as exit_info:
+        main([str(bag), flag, value])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert f"{flag} must be" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("loop", [False, True])
+def test_a_window_without_messages_is_rejected_naming_the_span(short_bag, loop):
+    bag, _ = short_bag
+    stop = threading.Event()
+    safety = threading.Timer(5.0, stop.set)  # without the check, --loop would spin forever
+    safety.start()
+    try:
+        with pytest.raises(BagError, match=r"--start 100 selects no message.*spans 0 to 1\.95 s"):
+            replay(ReplayOptions(run_dir=bag, rate=1000.0, start_s=100.0, loop=loop), stop)
+        with pytest.raises(BagError, match=r"--start 0\.5 --duration 1e-12 selects no message"):
+            replay(ReplayOptions(run_dir=bag, rate=1000.0, start_s=0.5, duration_s=1e-12, loop=loop), stop)
+    finally:
+        safety.cancel()
+
+
+def test_a_bag_without_messages_is_rejected_saying_so(tmp_path):
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    with Writer(tmp_path / "empty", version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        writer.add_connection("/events", "std_msgs/msg/String", typestore=get_typestore(Stores.ROS2_KILTED))
+    with pytest.raises(BagError, match="--start 0 selects no message.*the recording holds no message"):
+        replay(ReplayOptions(run_dir=tmp_path / "empty"))

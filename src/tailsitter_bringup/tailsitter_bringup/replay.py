@@ -11,12 +11,14 @@ before each message whose time has advanced, unless the bag's own ``/clock`` is 
 Works on any rosbag2 bag whose message types are importable Python message packages.
 
 Exit codes: 0 done (or stopped with Ctrl-C / SIGTERM), 2 bad input (missing or corrupt bag,
-unknown topic, type not importable, bad option), with a message naming it.
+unknown topic, type not importable, a number that is not finite or out of range, a
+``--start`` / ``--duration`` window that holds no message), with a message naming it.
 """
 from __future__ import annotations
 
 import argparse
 import importlib
+import math
 import signal
 import sys
 import threading
@@ -27,13 +29,16 @@ from pathlib import Path
 
 from rosbags.interfaces import Connection, Qos, QosTime
 
-from tailsitter_bringup.bagread import BagError, iter_raw, open_bag
+from tailsitter_bringup.bagread import NS_PER_S, BagError, iter_raw, open_bag
+from tailsitter_sim.topics import CLOCK
 
-CLOCK_TOPIC = "/clock"
 #: KEEP_LAST depth used when the bag records depth 0 or an unknown history (rosbag2 does so).
 DEFAULT_DEPTH = 10
 #: rosbag2 writes an infinite QoS duration as this many seconds (INT32_MAX) or more.
 _INFINITE_SEC = 2147483647
+#: The longest --start, --duration or --delay: the longest wait threading accepts (about 292
+#: years, also the range of a bag's int64 nanosecond times).
+MAX_S = threading.TIMEOUT_MAX
 #: How long to wait at the end for reliable subscribers to acknowledge the last messages.
 ACK_TIMEOUT_S = 2.0
 
@@ -41,7 +46,8 @@ ACK_TIMEOUT_S = 2.0
 @dataclass(frozen=True)
 class ReplayOptions:
     """What to play: ``rate`` (x recorded speed), bag-time window [start_s, start_s + duration_s)
-    relative to the bag start, ``delay_s`` of wall time after the publishers are created."""
+    relative to the bag start, ``delay_s`` of wall time after the publishers are created.
+    A number that is not finite or out of range -> ValueError naming its option."""
 
     run_dir: Path
     rate: float = 1.0
@@ -51,6 +57,16 @@ class ReplayOptions:
     duration_s: float | None = None
     delay_s: float = 0.0
     wait_for_subscribers: bool = False
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.rate) and self.rate > 0):
+            raise ValueError(f"--rate must be a finite number > 0, got {self.rate}")
+        for flag, value, zero_ok in (("--start", self.start_s, True),
+                                     ("--duration", self.duration_s, False),
+                                     ("--delay", self.delay_s, True)):
+            if value is not None and not ((0 <= value if zero_ok else 0 < value) and value <= MAX_S):
+                raise ValueError(f"{flag} must be a number of seconds {'>=' if zero_ok else '>'} 0 "
+                                 f"and <= {MAX_S:.4g}, got {value}")
 
 
 def message_class(msgtype: str) -> type:
@@ -136,11 +152,8 @@ class _Player:
     """Publishers for the selected connections, and the paced publishing loop."""
 
     def __init__(self, node, connections: Sequence[Connection], stop: threading.Event) -> None:
-        from rosgraph_msgs.msg import Clock
-
         self._node = node
         self._stop = stop
-        self._clock_msg = Clock
         self.publishers = {}
         for c in connections:
             if c.topic not in self.publishers:
@@ -148,10 +161,13 @@ class _Player:
                     message_class(c.msgtype), c.topic, qos_profile(c.ext.offered_qos_profiles)
                 )
         self._clock_pub = None
-        if CLOCK_TOPIC not in self.publishers:
+        if CLOCK not in self.publishers:
             from rclpy.qos import QoSProfile
 
-            self._clock_pub = node.create_publisher(Clock, CLOCK_TOPIC, QoSProfile(depth=1))
+            from tailsitter_sim import ros_io
+
+            self._clock_pub = node.create_publisher(
+                ros_io.message_type(CLOCK), CLOCK, QoSProfile(depth=1))
 
     def wait_for_subscribers(self) -> None:
         """Block until every replayed topic has a matched subscription (or stop); the generated
@@ -160,13 +176,10 @@ class _Player:
         while not self._stop.is_set() and any(p.get_subscription_count() == 0 for p in pubs):
             self._stop.wait(0.05)
 
-    def _publish_clock(self, t_ns: int) -> None:
-        msg = self._clock_msg()
-        msg.clock.sec, msg.clock.nanosec = divmod(t_ns, 1_000_000_000)
-        self._clock_pub.publish(msg)
-
     def play_once(self, messages, rate: float) -> int:
         """Publish ``messages`` (connection, log ns, bytes) paced at ``rate``; return the count."""
+        from tailsitter_sim.ros_io import clock_cdr
+
         count = 0
         first_ns = None
         last_clock_ns = None
@@ -175,12 +188,12 @@ class _Player:
             if first_ns is None:
                 first_ns = t_ns
             delay = wall0 + (t_ns - first_ns) * 1e-9 / rate - time.monotonic()
-            if delay > 0 and self._stop.wait(delay):
+            if delay > 0 and self._stop.wait(min(delay, MAX_S)):
                 break
             if self._stop.is_set():
                 break
             if self._clock_pub is not None and t_ns != last_clock_ns:
-                self._publish_clock(t_ns)
+                self._clock_pub.publish(clock_cdr(t_ns))
                 last_clock_ns = t_ns
             self.publishers[connection.topic].publish(bytes(raw))
             count += 1
@@ -200,17 +213,22 @@ def play_window(bag_start_ns: int, options: ReplayOptions) -> tuple[int, int | N
 
 
 def replay(options: ReplayOptions, stop: threading.Event | None = None) -> int:
-    """Replay ``options.run_dir``; return the number of messages published (all loops)."""
-    if options.rate <= 0:
-        raise BagError(f"--rate must be > 0, got {options.rate}")
-    if options.start_s < 0 or (options.duration_s is not None and options.duration_s <= 0):
-        raise BagError("--start must be >= 0 and --duration > 0")
+    """Replay ``options.run_dir``; return the number of messages published (all loops).
+    A window that holds no message of the replayed topics -> BagError naming the options and
+    the recording's time span."""
     stop = stop or threading.Event()
     with open_bag(options.run_dir) as reader:
         connections = select_connections(reader.connections, options.topics, options.run_dir)
         for c in connections:
             message_class(c.msgtype)
         start_ns, stop_ns = play_window(reader.start_time, options)
+        if next(iter_raw(reader, connections, start_ns, stop_ns, options.run_dir), None) is None:
+            window = f"--start {options.start_s:g}" + (
+                "" if options.duration_s is None else f" --duration {options.duration_s:g}")
+            span = ("holds no message" if reader.message_count == 0 else
+                    f"spans 0 to {(reader.end_time - reader.start_time) / NS_PER_S:g} s")
+            raise BagError(f"{options.run_dir}: {window} selects no message of the replayed "
+                           f"topics; the recording {span}")
 
         import rclpy
         from rclpy.signals import SignalHandlerOptions
@@ -256,11 +274,14 @@ def parse_args(argv: Sequence[str] | None = None) -> ReplayOptions:
     parser.add_argument("--wait-for-subscribers", action="store_true",
                         help="start only when every replayed topic has a matched subscriber")
     args = parser.parse_args(argv)
-    return ReplayOptions(
-        run_dir=args.run_dir, rate=args.rate, loop=args.loop, topics=tuple(args.topics),
-        start_s=args.start, duration_s=args.duration, delay_s=args.delay,
-        wait_for_subscribers=args.wait_for_subscribers,
-    )
+    try:
+        return ReplayOptions(
+            run_dir=args.run_dir, rate=args.rate, loop=args.loop, topics=tuple(args.topics),
+            start_s=args.start, duration_s=args.duration, delay_s=args.delay,
+            wait_for_subscribers=args.wait_for_subscribers,
+        )
+    except ValueError as exc:
+        parser.error(str(exc))
 
 
 def main(argv: Sequence[str] | None = None) -> int:
