@@ -96,6 +96,21 @@ def test_bad_run_folder_is_rejected_naming_it(synthetic_run, breakage, capsys):
     assert str(run_dir) in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("content, key", [
+    ({"tracking_rms": [1, 2]}, "tracking_rms must be an object"),
+    ({"tracking_rms": {"pn": "x"}}, "tracking_rms.pn must be a number"),
+    ({"identification_rms": {"other": None}}, "identification_rms.other must be an object"),
+    ({"identification_rms": [1]}, "identification_rms must be an object"),
+])
+def test_malformed_metrics_json_exits_2_naming_the_file_and_key(synthetic_run, content, key, capsys):
+    _run_folder(synthetic_run)
+    path = synthetic_run.path / "metrics.json"
+    path.write_text(json.dumps({**json.loads(path.read_text()), **content}))
+    assert main([str(synthetic_run.path), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}: {key}" in err, err
+
+
 def test_missing_run_folder_exits_2(tmp_path):
     result = subprocess.run([sys.executable, "-m", "tailsitter_bringup.report", str(tmp_path / "nope")],
                             capture_output=True, text=True, timeout=120)
@@ -135,6 +150,15 @@ def test_resolved_config_is_read_only_where_the_report_needs_it(tmp_path):
     data["criteria"]["rms_roll_error"]["threshold"] = 0.1
     path.write_text(yaml.safe_dump(data))
     with pytest.raises(ReportError, match="missing key identifiers.drive"):
+        load_run_config(path)
+
+
+def test_controller_limits_that_are_not_numbers_are_named(tmp_path):
+    data = yaml.safe_load(load_phase("cruise").resolved_yaml())
+    data["controller"]["channels"]["delta_e"]["limits"] = ["low", "high"]
+    path = tmp_path / "config.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ReportError, match=r"config\.yaml: controller\.channels\.delta_e\.limits must be two numbers"):
         load_run_config(path)
 
 

@@ -80,7 +80,22 @@ def resolved_config_path(run_dir: Path) -> Path:
     return candidates[0]
 
 
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _check_rms_table(table, path: Path, key: str) -> None:
+    """An RMS table of metrics.json maps names to numbers or null (NaN); ReportError otherwise."""
+    if not isinstance(table, dict):
+        raise ReportError(f"{path}: {key} must be an object of RMS values, got {table!r}")
+    for name, value in table.items():
+        if value is not None and not _is_number(value):
+            raise ReportError(f"{path}: {key}.{name} must be a number or null, got {value!r}")
+
+
 def load_recorded_metrics(run_dir: Path) -> dict | None:
+    """The run's metrics.json (None if absent); ReportError naming the file and the key when it
+    is not JSON or its RMS tables are not objects of numbers."""
     path = run_dir / METRICS_FILE
     if not path.is_file():
         return None
@@ -90,6 +105,15 @@ def load_recorded_metrics(run_dir: Path) -> dict | None:
         raise ReportError(f"{path}: not valid JSON: {exc}") from None
     if not isinstance(data, dict):
         raise ReportError(f"{path}: the top level must be an object")
+    if data.get("tracking_rms") is not None:
+        _check_rms_table(data["tracking_rms"], path, "tracking_rms")
+    identification = data.get("identification_rms")
+    if identification is not None:
+        if not isinstance(identification, dict):
+            raise ReportError(f"{path}: identification_rms must be an object of RMS tables, "
+                              f"got {identification!r}")
+        for name, table in identification.items():
+            _check_rms_table(table, path, f"identification_rms.{name}")
     return data
 
 
@@ -134,8 +158,9 @@ def load_run_config(path: Path) -> RunConfig:
         limits = {}
         for name in INPUT_NAMES:
             bounds = _key(data, f"controller.channels.{name}.limits", path)
-            if not (isinstance(bounds, list) and len(bounds) == 2):
-                raise ReportError(f"{path}: controller.channels.{name}.limits must be [lower, upper]")
+            if not (isinstance(bounds, list) and len(bounds) == 2 and all(map(_is_number, bounds))):
+                raise ReportError(f"{path}: controller.channels.{name}.limits must be two numbers "
+                                  f"[lower, upper], got {bounds!r}")
             limits[name] = (float(bounds[0]), float(bounds[1]))
     return RunConfig(phase=str(_key(data, "phase", path)), criteria=criteria,
                      drive=str(_key(data, "identifiers.drive", path)),
