@@ -12,6 +12,7 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
 from tailsitter_bringup.bag import BagWriter, message_definition, type_hash
+from tailsitter_bringup.recover import main as recover_main
 from tailsitter_bringup.recover import recover
 from tailsitter_sim import topics
 
@@ -128,3 +129,47 @@ def test_recover_stops_at_a_torn_chunk(tmp_path):
     with AnyReader([bag], default_typestore=get_typestore(Stores.EMPTY)) as reader:
         stamps = [t for c, t, _ in reader.messages() if c.topic == topics.STATE]
     assert stamps == [k * 10_000_000 for k in range(len(stamps))]
+
+
+def _folder(bag):
+    return {p.name: p.read_bytes() for p in bag.iterdir()}
+
+
+@pytest.mark.parametrize("damage", ["random_bytes", "cut_to_3000_bytes"])
+def test_recover_of_nothing_recoverable_exits_2_and_leaves_the_folder(tmp_path, damage, capsys):
+    bag = tmp_path / "run"
+    _write(bag, 200, chunk_size=2048)
+    mcap = next(bag.glob("*.mcap"))
+    data = mcap.read_bytes()
+    mcap.write_bytes(np.random.default_rng(0).bytes(5000) if damage == "random_bytes" else data[:3000])
+    before = _folder(bag)
+    assert recover_main([str(bag)]) == 2
+    assert str(mcap) in capsys.readouterr().err
+    assert _folder(bag) == before
+
+
+def test_recover_refuses_a_complete_bag(tmp_path, capsys):
+    bag = tmp_path / "run"
+    _write(bag, 20)
+    before = _folder(bag)
+    assert recover_main([str(bag)]) == 2
+    assert "already a complete bag" in capsys.readouterr().err
+    assert _folder(bag) == before
+
+
+def test_recover_never_overwrites_an_earlier_truncated_copy(tmp_path):
+    bag = tmp_path / "run"
+    _write(bag, 200, chunk_size=2048)
+    mcap = next(bag.glob("*.mcap"))
+    first = mcap.read_bytes()[:20_000]
+    mcap.write_bytes(first)
+    recover(bag)
+    second = mcap.read_bytes()[:-100]  # summary and footer lost, the one chunk kept
+    mcap.write_bytes(second)  # the recovered bag damaged in its turn
+    counts = recover(bag)
+    assert (bag / "run_0.mcap.truncated").read_bytes() == first
+    assert (bag / "run_0.mcap.truncated.2").read_bytes() == second
+    assert sorted(p.name for p in bag.iterdir()) == [
+        "metadata.yaml", "run_0.mcap", "run_0.mcap.truncated", "run_0.mcap.truncated.2"]
+    with AnyReader([bag], default_typestore=get_typestore(Stores.EMPTY)) as reader:
+        assert sum(1 for _ in reader.messages()) == sum(counts.values()) > 0
