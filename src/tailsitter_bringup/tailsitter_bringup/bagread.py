@@ -35,7 +35,7 @@ from rosbags.typesys import Stores, get_typestore
 from tqdm import tqdm
 
 from tailsitter_bringup.metrics import FlightRecord
-from tailsitter_sim.frames import INPUT_NAMES, STATE_NAMES, X13_NAMES, state12_from_x13
+from tailsitter_sim.frames import GAIN_NAMES, INPUT_NAMES, STATE_NAMES, X13_NAMES, state12_from_x13
 from tailsitter_sim.topics import (
     ACTUATORS, AIR_DATA, AIR_DATA_MEASURED, AWPID_GAINS, CLOCK, EULER, EVENTS,
     FLIGHT_EVENT_ORIGINS, IDENTIFIER_COUNTERS_EVENT, IDENTIFIER_NAMES, REFERENCE, SIM, STATE,
@@ -43,7 +43,6 @@ from tailsitter_sim.topics import (
 )
 
 NS_PER_S = 1_000_000_000
-GAIN_NAMES = ("kp", "ki", "kd")  # columns of awpid/gains (tailsitter_sim.ros_io.GAIN_AXES)
 AIR_DATA_NAMES = ("Va", "alpha", "beta")  # x, y, z of air_data and air_data/measured
 #: Errors the rosbags readers raise on a missing, unreadable or corrupt bag.
 _READ_ERRORS = (AnyReaderError, ReaderError, SerdeError, OSError, ValueError, KeyError, EOFError)

@@ -27,6 +27,7 @@ from .jit import exact_jit
 STATE_NAMES = ("pn", "pe", "pd", "u", "v", "w", "p", "q", "r", "phi", "theta", "psi")
 X13_NAMES = ("pn", "pe", "pd", "u", "v", "w", "e0", "e1", "e2", "e3", "p", "q", "r")
 INPUT_NAMES = ("delta_a", "delta_e", "delta_t", "delta_r")
+GAIN_NAMES = ("kp", "ki", "kd")  # the incremental PID's gains of each input channel (eq 32)
 
 _X13_LABEL = "x13 " + " ".join(X13_NAMES)  # names of the vectors in errors
 _Y12_LABEL = "y12 " + " ".join(STATE_NAMES)

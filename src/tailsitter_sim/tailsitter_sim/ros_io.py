@@ -47,11 +47,10 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray, Header, MultiArrayDimension, String
 
 from . import topics
-from .frames import INPUT_NAMES, STATE_NAMES
+from .frames import GAIN_NAMES, INPUT_NAMES, STATE_NAMES
 
 NS_PER_S = 1_000_000_000
 ACK_POLL_S = 0.1
-GAIN_NAMES = ("kp", "ki", "kd")
 
 _RELIABILITY = {"reliable": ReliabilityPolicy.RELIABLE, "best_effort": ReliabilityPolicy.BEST_EFFORT}
 _DURABILITY = {"volatile": DurabilityPolicy.VOLATILE,
