@@ -7,6 +7,7 @@ from tailsitter_sim import Plant, trim_hover, trim_level
 
 from tailsitter_awpid import Controller
 from tailsitter_awpid.attitude import rotate
+from tailsitter_awpid.config import CHANNELS
 from tailsitter_bringup.config import load_phase
 
 DT = 0.01
@@ -113,23 +114,34 @@ def test_landing_does_not_cut_the_motor_on_a_noisy_sample():
 
 
 def test_an_uninformative_sensitivity_cannot_destabilise_the_loop():
-    # In closed loop the identifiers' d(y_hat)/du often has the wrong sign (docs/control.md);
-    # with a random one ten times the plant's true magnitude, the bounded adaptation must
-    # still fly the Table 3 cruise.
+    # In closed loop the identifiers' d(y_hat)/du often has the wrong sign (docs/control.md).
+    # With a random one ten times the plant's true magnitude and learning rates 10^4 times
+    # the phase's (at the phase's own the gains move by 0.1 % of their range), the elevator's
+    # gains sweep from bound to bound; the bounds must still keep the Table 3 cruise flying.
+    base = load_phase("cruise").controller.channels
+    fast = {name: {"learning_rates": {g: 1e4 * v for g, v in
+                                      getattr(base, name).learning_rates.model_dump().items()}}
+            for name in CHANNELS}
+    cfg = load_phase("cruise", overrides={"controller": {"channels": fast}}).controller
     plant = Plant("vbat")
     trim = trim_level(plant, 7.2)
-    rng = np.random.default_rng(5)
-    noise = rng.normal(scale=5.0, size=(1000, 12, 4))
-    x0 = np.array([0, 0, -10.0, 7.2, 0, 0, 1, 0, 0, 0, 0, 0, 0])
-    x, outs = fly("cruise", x0, trim.delta, 10.0, lambda k: noise[k])
+    noise = np.random.default_rng(5).normal(scale=5.0, size=(1000, 12, 4))
+    controller = Controller(cfg, trim.delta)
+    x = np.array([0, 0, -10.0, 7.2, 0, 0, 1, 0, 0, 0, 0, 0, 0])
+    gains = []
+    for k in range(1000):
+        out = controller.step(k * DT, x, noise[k], np.array(plant.air_data(x)))
+        gains.append(out.gains)
+        x = plant.rk4_step(x, out.command, DT)
     assert -x[2] == pytest.approx(10.0, abs=0.1)
     assert np.linalg.norm(x[3:6]) == pytest.approx(7.2, abs=0.05)
-    cfg = load_phase("cruise").controller
-    gains = np.array([o.gains for o in outs])
-    assert np.any(gains[-1] != gains[0])
+    gains = np.array(gains)
     lo = np.array([c.gain_min.as_tuple() for c in cfg.channels.ordered()])
     hi = np.array([c.gain_max.as_tuple() for c in cfg.channels.ordered()])
     assert np.all(gains >= lo) and np.all(gains <= hi)
+    elevator = CHANNELS.index("delta_e")
+    swept = (gains[:, elevator].max(axis=0) - gains[:, elevator].min(axis=0)) / (hi - lo)[elevator]
+    assert np.all(swept > 0.9), swept
 
 
 def test_air_data_of_the_wrong_shape_is_rejected_by_name():
