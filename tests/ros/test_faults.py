@@ -58,11 +58,12 @@ def test_killed_recorder_is_recovered_missing_under_a_second(tmp_path, bringup, 
     t_kill = latest["t"]  # real time: sim seconds are wall seconds
     assert run.communicate(timeout_s=15) == 1
     assert "node recorder exited with code -9" in run.stderr
-    assert not (run.out_dir / "metadata.yaml").exists()
-
+    # bringup recovered the killed recorder's chunks into a valid bag (recover.recover)
+    assert "into a valid bag" in run.stderr, run.stderr
+    assert list(run.out_dir.glob("*.mcap.truncated"))
     recover = subprocess.run([sys.executable, "-m", "tailsitter_bringup.recover", str(run.out_dir)],
                              capture_output=True, text=True, timeout=60)
-    assert recover.returncode == 0, recover.stderr
+    assert recover.returncode == 2 and "already a complete bag" in recover.stderr
     counts = _open(run.out_dir)
     stamps = read_run(run.out_dir, progress=False).state.t_ns
     assert counts[topics.STATE] == len(stamps) > 0

@@ -178,6 +178,8 @@ def run_graph(cfg: PhaseConfig, *, out_dir: str | Path, seed: int = 0, realtime:
         error = error or (f"recorder exited {recorder.returncode}; last output:\n"
                           f"{recorder.output_tail()}")
         code = EXIT_CONFIG if recorder.returncode == EXIT_CONFIG else EXIT_FAILED
+        if not (out_dir / METADATA_FILE).exists():  # killed: never leave the folder unreadable
+            error += "\n" + _recover_bag(out_dir)
     result = GraphResult(code, out_dir, error=error, sim_summary=progress.summary)
     if code == EXIT_OK or (code == EXIT_INTERRUPTED and (out_dir / METADATA_FILE).exists()):
         try:
@@ -201,6 +203,17 @@ def run_graph(cfg: PhaseConfig, *, out_dir: str | Path, seed: int = 0, realtime:
         if code == EXIT_OK and metrics["verdict"] != "success":
             result.exit_code = EXIT_FAILED
     return result
+
+
+def _recover_bag(out_dir: Path) -> str:
+    """Turn the chunks a killed recorder left into a valid bag (``recover``); what it did."""
+    from .recover import RecoverError, recover
+    try:
+        counts = recover(out_dir)
+    except RecoverError as exc:
+        return f"no bag to recover: {exc}"
+    return (f"recovered {sum(counts.values())} messages of the killed recorder into a valid bag "
+            f"in {out_dir} (python -m tailsitter_bringup.recover)")
 
 
 def _stop_graph(processes: dict[str, NodeProcess], *, graceful: bool) -> None:
