@@ -293,9 +293,10 @@ def full_graph_cpu(phase: str = "cruise") -> tuple[int, float, dict[str, float]]
         try:
             while runner.is_alive():
                 time.sleep(0.02)
-                if not pids and (out_dir / "logs" / "pids.json").exists():
-                    pids = {k: v for k, v in json.loads((out_dir / "logs" / "pids.json")
-                                                        .read_text()).items() if k != "domain_id"}
+                pids_file = out_dir / "logs" / "pids.json"
+                if len(pids) < len(topics.GRAPH_NODES) and pids_file.exists():
+                    pids = {k: v for k, v in json.loads(pids_file.read_text()).items()
+                            if k != "domain_id"}
                 log = out_dir / "logs" / "sim.log"
                 lines = log.read_text().splitlines() if pids and log.exists() else []
                 progress = [line for line in lines if line.startswith("progress ")]

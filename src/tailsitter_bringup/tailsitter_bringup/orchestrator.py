@@ -161,8 +161,12 @@ def run_graph(cfg: PhaseConfig, *, out_dir: str | Path, seed: int = 0, realtime:
             processes[name] = NodeProcess(
                 name, MODULES[name], ["--params-file", str(params_dir / f"{name}.yaml")],
                 env=env, log_dir=out_dir / "logs", on_line=progress.on_line)
-        (out_dir / "logs" / "pids.json").write_text(json.dumps(
-            {"domain_id": reservation.domain_id, **{n: p.pid for n, p in processes.items()}}))
+            # after each start (atomically), so that whoever must kill bringup finds every
+            # node it started
+            pids = out_dir / "logs" / "pids.json"
+            pids.with_suffix(".tmp").write_text(json.dumps(
+                {"domain_id": reservation.domain_id, **{n: p.pid for n, p in processes.items()}}))
+            pids.with_suffix(".tmp").replace(pids)
         if progress_stream is not None:
             progress_stream.write(f"bringup: ROS_DOMAIN_ID {reservation.domain_id}, " + ", ".join(
                 f"{n} (pid {p.pid})" for n, p in processes.items()) + "\n")
