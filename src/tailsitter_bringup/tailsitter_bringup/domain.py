@@ -46,21 +46,23 @@ def _try_lock(domain_id: int) -> IO | None:
     return handle
 
 
-def reserve_domain(requested: int | None = None) -> DomainReservation:
+def reserve_domain(requested: int | None = None, *, first: int = FIRST_DOMAIN,
+                   last: int = LAST_DOMAIN) -> DomainReservation:
     """``requested`` as given (validated, locked if free), else the first free domain in
-    1..100 starting at a PID-dependent offset. ValueError names a bad or exhausted choice."""
+    ``first``..``last`` (bringup's 1..100) starting at a PID-dependent offset. ValueError names
+    a bad or exhausted choice."""
     if requested is not None:
         if not 0 <= requested <= MAX_DOMAIN_ID:
             raise ValueError(f"--domain-id {requested}: must be in 0..{MAX_DOMAIN_ID}")
         return DomainReservation(requested, _try_lock(requested))
-    span = LAST_DOMAIN - FIRST_DOMAIN + 1
+    span = last - first + 1
     start = os.getpid() % span
     for i in range(span):
-        domain_id = FIRST_DOMAIN + (start + i) % span
+        domain_id = first + (start + i) % span
         handle = _try_lock(domain_id)
         if handle is not None:
             return DomainReservation(domain_id, handle)
-    raise ValueError(f"no free ROS domain in {FIRST_DOMAIN}..{LAST_DOMAIN} (locks in {LOCK_DIR}); "
+    raise ValueError(f"no free ROS domain in {first}..{last} (locks in {LOCK_DIR}); "
                      "pass --domain-id")
 
 
