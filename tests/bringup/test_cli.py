@@ -6,6 +6,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -94,7 +95,7 @@ def test_ctrl_c_in_process_exits_130_with_the_metrics_of_the_steps_flown(tmp_pat
         deadline = time.monotonic() + 60
         while not (out / "config.yaml").exists() and time.monotonic() < deadline:
             time.sleep(0.05)
-        time.sleep(3.0)  # flying by now: 60000 steps take about 10 s
+        time.sleep(3.0)  # flying by now (60000 steps take about 10 s), or still compiling
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=60)
     finally:
@@ -102,6 +103,32 @@ def test_ctrl_c_in_process_exits_130_with_the_metrics_of_the_steps_flown(tmp_pat
             proc.kill()
             proc.wait()
     assert proc.returncode == 130, err
-    assert "Traceback" not in err
-    metrics = json.loads((out / "metrics.json").read_text())
-    assert 0 < metrics["steps"] < 60000
+    assert "Traceback" not in err  # also when the signal came during numba's compilation
+    if (out / "metrics.json").exists():  # else it came before the first step (a cold cache)
+        assert 0 < json.loads((out / "metrics.json").read_text())["steps"] < 60000
+    else:
+        assert "interrupted before the first step" in err
+
+
+class _StopAfter:
+    """A stop flag that is set from the (k+1)-th look on: an interruption at a known step."""
+
+    def __init__(self, k: int) -> None:
+        self.k, self.looks = k, 0
+
+    def is_set(self) -> bool:
+        self.looks += 1
+        return self.looks > self.k
+
+
+def test_an_interrupted_run_has_the_metrics_of_the_steps_flown():
+    from tailsitter_bringup.config import load_phase
+    from tailsitter_bringup.runner import run_inprocess
+    cfg = load_phase("cruise", overrides={"duration_s": 3.0})
+    cut = run_inprocess(cfg, 0, _StopAfter(150))
+    assert cut.interrupted and cut.metrics["steps"] == 150
+    whole = run_inprocess(load_phase("cruise", overrides={"duration_s": 1.5}), 0)
+    assert not whole.interrupted
+    np.testing.assert_array_equal(cut.record.x_true, whole.record.x_true)  # the same 150 steps
+    with pytest.raises(KeyboardInterrupt):
+        run_inprocess(cfg, 0, _StopAfter(0))

@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import argparse
 import math
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -127,11 +129,17 @@ def main(argv: list[str] | None = None) -> int:
 
         out_dir.mkdir(parents=True, exist_ok=True)
         (out_dir / "config.yaml").write_text(cfg.resolved_yaml())
+        stop = threading.Event()  # Ctrl-C / SIGTERM end the flight between two steps
+        previous = {signum: signal.signal(signum, lambda *_: stop.set())
+                    for signum in (signal.SIGINT, signal.SIGTERM)}
         try:
-            result = run_inprocess(cfg, args.seed)
+            result = run_inprocess(cfg, args.seed, stop)
         except KeyboardInterrupt:
             print("bringup.py: interrupted before the first step; no metrics", file=sys.stderr)
             return EXIT_INTERRUPTED
+        finally:
+            for signum, handler in previous.items():
+                signal.signal(signum, handler)
         metrics = result.metrics
         write_metrics(metrics, out_dir)
         if result.interrupted:

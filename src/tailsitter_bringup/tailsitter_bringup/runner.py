@@ -15,6 +15,7 @@ the initial command instead (no controller). Everything is seeded from one ``see
 from __future__ import annotations
 
 import math
+import threading
 import time
 from dataclasses import dataclass
 
@@ -41,7 +42,7 @@ class RunResult:
 
 
 class Interrupted(Exception):
-    """Ctrl-C during :func:`fly`; ``record`` holds the steps flown until then (None: none)."""
+    """:func:`fly` was stopped; ``record`` holds the steps flown until then (None: none)."""
 
     def __init__(self, record: FlightRecord | None) -> None:
         super().__init__("interrupted")
@@ -58,9 +59,11 @@ def initial_command(cfg: PhaseConfig, sim: Simulator) -> np.ndarray:
     return cfg.initial_command.array()
 
 
-def fly(cfg: PhaseConfig, seed: int) -> FlightRecord:
+def fly(cfg: PhaseConfig, seed: int, stop: threading.Event | None = None) -> FlightRecord:
     """Run the phase for duration_s (stops early after a crash); return the per-step record.
-    Ctrl-C raises :class:`Interrupted` with the record of the steps flown."""
+    ``stop`` set (the CLI sets it on Ctrl-C) ends the flight before the next step and raises
+    :class:`Interrupted` with the record of the steps flown. A flag, not KeyboardInterrupt:
+    raised inside a compiled numba call, that one comes out as a SystemError."""
     sim = Simulator(cfg.vehicle, cfg.sim, seed)
     u_prev = initial_command(cfg, sim)
     sim.reset(cfg.initial_state.x13(), u_prev)
@@ -77,36 +80,35 @@ def fly(cfg: PhaseConfig, seed: int) -> FlightRecord:
     estimates = {name: np.empty((n, 12)) for name in identifiers.identifiers}
     events: list[tuple[float, str]] = []
     m = 0  # steps flown
-    try:
-        for k in range(n):
-            t[k] = sim.t
-            x_true[k] = sim.x13
-            x = x_meas[k] = sim.measured_x13()
-            air = sim.measured_air_data()
-            Va[k] = sim.air_data()[0]  # true airspeed for the metrics
-            y = state12_from_x13(x)
-            outputs = identifiers.update(u_prev, y)
-            for name, est in outputs.items():
-                estimates[name][k] = est.y_hat
-            sensitivity = outputs[drive].sensitivity
-            events.extend((float(t[k]), kind) for kind in identifiers.new_events())  # first guard trips
-            if controller is not None:
-                out = controller.step(t[k], x, sensitivity, air)
-                command = out.command
-                reference[k], gains[k] = out.reference, out.gains
-                events.extend((float(t[k]), name) for name in out.events)
-            else:
-                command = excitation_command(t[k], u_trim, cfg.excitation, seed)
-            commands[k] = command
-            events.extend((ev.t, ev.kind) for ev in sim.step(command))
-            u_prev = command
-            m = k + 1
-            if sim.crashed:
-                break
-    except KeyboardInterrupt:
-        interrupted = True
-    else:
-        interrupted = False
+    interrupted = False
+    for k in range(n):
+        if stop is not None and stop.is_set():
+            interrupted = True
+            break
+        t[k] = sim.t
+        x_true[k] = sim.x13
+        x = x_meas[k] = sim.measured_x13()
+        air = sim.measured_air_data()
+        Va[k] = sim.air_data()[0]  # true airspeed for the metrics
+        y = state12_from_x13(x)
+        outputs = identifiers.update(u_prev, y)
+        for name, est in outputs.items():
+            estimates[name][k] = est.y_hat
+        sensitivity = outputs[drive].sensitivity
+        events.extend((float(t[k]), kind) for kind in identifiers.new_events())  # first guard trips
+        if controller is not None:
+            out = controller.step(t[k], x, sensitivity, air)
+            command = out.command
+            reference[k], gains[k] = out.reference, out.gains
+            events.extend((float(t[k]), name) for name in out.events)
+        else:
+            command = excitation_command(t[k], u_trim, cfg.excitation, seed)
+        commands[k] = command
+        events.extend((ev.t, ev.kind) for ev in sim.step(command))
+        u_prev = command
+        m = k + 1
+        if sim.crashed:
+            break
     record = FlightRecord(
         t=t[:m], x_true=x_true[:m], x_meas=x_meas[:m], commands=commands[:m], Va=Va[:m],
         reference=None if reference is None else reference[:m],
@@ -119,12 +121,13 @@ def fly(cfg: PhaseConfig, seed: int) -> FlightRecord:
     return record
 
 
-def run_inprocess(cfg: PhaseConfig, seed: int = 0) -> RunResult:
-    """Fly the phase in process and compute its metrics (backend "inprocess"); after a Ctrl-C,
-    those of the steps flown (``interrupted``), or KeyboardInterrupt if none was."""
+def run_inprocess(cfg: PhaseConfig, seed: int = 0,
+                  stop: threading.Event | None = None) -> RunResult:
+    """Fly the phase in process and compute its metrics (backend "inprocess"); once ``stop``
+    is set, those of the steps flown (``interrupted``), or KeyboardInterrupt if none was."""
     start = time.perf_counter()
     try:
-        record, interrupted = fly(cfg, seed), False
+        record, interrupted = fly(cfg, seed, stop), False
     except Interrupted as exc:
         if exc.record is None:
             raise KeyboardInterrupt from None
