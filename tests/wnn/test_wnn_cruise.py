@@ -69,7 +69,10 @@ def test_run_config_rejects_unknown_identifier_and_empty_window(capsys):
     with pytest.raises(ValueError, match="kalman"):
         IdentificationRun.model_validate({"identifiers": {"kalman": {}}})
     assert main(["--duration", "1.5"]) == 2
-    assert "warmup_s" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "warmup_s" in err and "errors.pydantic.dev" not in err  # named, not pydantic's dump
+    assert main(["--duration", "nan"]) == 2
+    assert "duration_s: Input should be a finite number" in capsys.readouterr().err
 
 
 def test_wnn_rate_must_match_the_simulator_rate():

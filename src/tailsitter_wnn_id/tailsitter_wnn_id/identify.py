@@ -95,7 +95,11 @@ def main(argv=None) -> int:
         run = load_run(args.config)
         if args.duration is not None:
             run = IdentificationRun.model_validate({**run.model_dump(), "duration_s": args.duration})
-    except (ValueError, ValidationError) as err:
+    except ValidationError as err:  # the --duration override: name each bad key, no URL
+        print("error: " + "; ".join(f"{'.'.join(map(str, e['loc'])) or 'duration_s'}: {e['msg']}"
+                                    for e in err.errors()), file=sys.stderr)
+        return 2
+    except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     log, identifiers = fly_identification(run, args.seed)
