@@ -535,26 +535,23 @@ class GraphNode(Node):
         """(stamp ns, command) of a serialized actuators message (a raw subscription);
         command None when it is rejected (bad names or non-finite values: counted, a
         ``rejected_input`` event, a warning)."""
-        try:
-            stamp, command = stamp_and_command_from_actuators_cdr(cdr)
-        except ValueError as exc:
-            stamp, why = _stamp_or_zero(cdr), str(exc)
-        except (RuntimeError, struct.error) as exc:  # RuntimeError: rclpy's RMWError
-            stamp, why = _stamp_or_zero(cdr), f"cannot decode: {exc}"
-        else:
-            if np.all(np.isfinite(command)):
-                return stamp, command
-            why = f"non-finite command {command.tolist()}"
-        self._reject(topics.ACTUATORS, stamp, why)
-        return stamp, None
+        decoded = self.decoded(topics.ACTUATORS, stamp_and_command_from_actuators_cdr, cdr)
+        if decoded is None:
+            return _stamp_or_zero(cdr), None
+        stamp, command = decoded
+        if not np.all(np.isfinite(command)):
+            self._reject(topics.ACTUATORS, stamp, f"non-finite command {command.tolist()}")
+            return stamp, None
+        return stamp, command
 
     def decoded(self, topic_name: str, decode: Callable[[bytes], object], cdr: bytes):
         """``decode(cdr)`` of a raw subscription's message, or None when it cannot be decoded
-        (a foreign publisher's truncated or garbled bytes: counted, a ``rejected_input`` event,
-        a warning), so that bad input does not end the node."""
+        (a foreign publisher's truncated or garbled bytes, or other names than the project's:
+        counted, a ``rejected_input`` event, a warning), so that bad input does not end the
+        node."""
         try:
             return decode(cdr)
-        except (ValueError, struct.error) as exc:
+        except (ValueError, RuntimeError, struct.error) as exc:  # RuntimeError: rclpy's RMWError
             self._reject(topic_name, _stamp_or_zero(cdr), f"cannot decode: {exc}")
             return None
 
