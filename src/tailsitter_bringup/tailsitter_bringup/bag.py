@@ -201,6 +201,7 @@ def write_metadata(bag_dir: Path, summary: BagSummary) -> Path:
 def run_folder_problem(folder: Path) -> str | None:
     """Why ``folder`` cannot take a new run (None if it can): it is a file, or it already holds
     a run (a bag's metadata.yaml or .mcap file, or a metrics.json)."""
+    # imported here: the recorder imports this module and needs none of metrics' imports
     from .metrics import METRICS_FILE
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():

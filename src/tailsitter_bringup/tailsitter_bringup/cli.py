@@ -120,13 +120,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"bringup.py: --phase {args.phase} but {args.config} is a {cfg.phase} phase", file=sys.stderr)
         return EXIT_USAGE
     out_dir = args.out or Path("runs") / f"{cfg.phase}-{time.strftime('%Y%m%d-%H%M%S', time.gmtime())}"
-    problem = run_folder_problem(out_dir)
-    if problem:  # never overwrite another run's recording or metrics
-        print(f"bringup.py: --out {problem}", file=sys.stderr)
-        return EXIT_USAGE
     if args.inprocess:
         from .runner import run_inprocess
 
+        problem = run_folder_problem(out_dir)  # run_graph checks the same for the graph
+        if problem:  # never overwrite another run's recording or metrics
+            print(f"bringup.py: --out {problem}", file=sys.stderr)
+            return EXIT_USAGE
         out_dir.mkdir(parents=True, exist_ok=True)
         (out_dir / "config.yaml").write_text(cfg.resolved_yaml())
         stop = threading.Event()  # Ctrl-C / SIGTERM end the flight between two steps

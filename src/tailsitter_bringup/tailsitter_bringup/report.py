@@ -29,11 +29,10 @@ from pydantic import ValidationError
 from tailsitter_bringup.bagread import NS_PER_S, BagError, RunData, answered_stamps, flight_record, read_run
 from tailsitter_bringup.config import CriteriaConfig
 from tailsitter_bringup.figures import UNITS, Figure, Limits, all_figures
-from tailsitter_bringup.metrics import PAPER_TABLE7, compute_metrics
+from tailsitter_bringup.metrics import METRICS_FILE, PAPER_TABLE7, compute_metrics
 from tailsitter_sim import VehicleConfigError, load_vehicle
 from tailsitter_sim.frames import INPUT_NAMES, STATE_NAMES
 
-METRICS_FILE = "metrics.json"
 REPORT_FILE = "report.md"
 #: Two RMS values agree when they differ by less than this, relative (float round-off only).
 RMS_RTOL = 1e-9
