@@ -22,6 +22,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from tailsitter_awpid.config import ControllerConfig
 from tailsitter_sim import SimConfig
 from tailsitter_sim.frames import STATE_NAMES, x13_from_state12
+from tailsitter_sim.validation import error_lines
 from tailsitter_wnn_id.excitation import ExcitationConfig
 from tailsitter_wnn_id.factory import check_update_periods, identifier_configs
 
@@ -176,14 +177,6 @@ class PhaseConfig(StrictModel):
         return yaml.safe_dump(self.model_dump(mode="json"), sort_keys=False)
 
 
-def _describe(err: ValidationError) -> str:
-    parts = []
-    for item in err.errors():
-        key = ".".join(str(p) for p in item["loc"]) or "<root>"
-        parts.append(f"{key}: {item['msg']}")
-    return "; ".join(parts)
-
-
 def deep_merge(base: dict, override: dict) -> dict:
     """``override`` merged over ``base`` (nested mappings merged, everything else replaced)."""
     out = copy.deepcopy(base)
@@ -231,7 +224,7 @@ def load_phase(name_or_path: str | Path, preset: str = "default", overrides: dic
     try:
         return PhaseConfig.model_validate(data)
     except ValidationError as err:
-        raise PhaseConfigError(f"{source} (preset {preset}): {_describe(err)}") from None
+        raise PhaseConfigError(f"{source} (preset {preset}): {'; '.join(error_lines(err))}") from None
 
 
 def phase_presets(name_or_path: str | Path) -> list[str]:

@@ -14,6 +14,8 @@ from pathlib import Path
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from .validation import error_lines
+
 
 class VehicleConfigError(ValueError):
     """A vehicle file is missing, unreadable, or has a bad, missing or unknown key."""
@@ -149,11 +151,7 @@ class Vehicle(_Section):
 
 
 def _format_validation_error(source: str, err: ValidationError) -> str:
-    lines = []
-    for item in err.errors():
-        key = ".".join(str(p) for p in item["loc"]) or "<root>"
-        lines.append(f"  {key}: {item['msg']}")
-    return f"invalid vehicle file {source}:\n" + "\n".join(lines)
+    return f"invalid vehicle file {source}:\n" + "\n".join(f"  {line}" for line in error_lines(err))
 
 
 def vehicle_from_dict(data: dict, source: str = "<dict>") -> Vehicle:

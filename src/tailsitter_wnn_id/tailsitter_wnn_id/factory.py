@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from pydantic import ValidationError
+from tailsitter_sim.validation import error_lines
 
 from .config import RLSConfig, WNNConfig, WNNSPConfig
 from .identifier import OnlineIdentifier
@@ -23,9 +24,7 @@ def identifier_configs(section: dict, prefix: str = "identifiers") -> dict:
         try:
             configs[name] = CONFIG_MODELS[name].model_validate(fields or {})
         except ValidationError as err:
-            raise ValueError("; ".join(
-                f"{'.'.join([prefix, name, *map(str, e['loc'])])}: {e['msg']}" for e in err.errors()
-            )) from None
+            raise ValueError("; ".join(error_lines(err, (prefix, name)))) from None
     return configs
 
 

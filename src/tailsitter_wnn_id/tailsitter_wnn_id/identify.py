@@ -23,6 +23,7 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 from tailsitter_sim.frames import state12_from_x13
 from tailsitter_sim.simulator import SimConfig, Simulator
 from tailsitter_sim.trim import trim_level
+from tailsitter_sim.validation import error_lines
 
 from .config import _Strict
 from .evaluation import IdentificationLog, format_table
@@ -96,8 +97,7 @@ def main(argv=None) -> int:
         if args.duration is not None:
             run = IdentificationRun.model_validate({**run.model_dump(), "duration_s": args.duration})
     except ValidationError as err:  # the --duration override: name each bad key, no URL
-        print("error: " + "; ".join(f"{'.'.join(map(str, e['loc'])) or 'duration_s'}: {e['msg']}"
-                                    for e in err.errors()), file=sys.stderr)
+        print("error: " + "; ".join(error_lines(err)), file=sys.stderr)
         return 2
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
