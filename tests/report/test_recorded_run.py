@@ -2,63 +2,35 @@
 from __future__ import annotations
 
 import json
-import os
 import re
-import signal
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 from bagfactory import EXPECTED_FIGURES, PNG_MAGIC
 from replay_harness import replay_and_listen
+from ros_harness import Bringup
 
 from tailsitter_bringup.bagread import iter_raw, open_bag
 from tailsitter_bringup.figures import UNITS
-from tailsitter_bringup.processes import clean_shm_zombies
 from tailsitter_sim import topics
 
 
 pytestmark = pytest.mark.ros
 DURATION_S = 2.5  # s; the cruise phase's identification warm-up is 2 s
-REPO = Path(__file__).resolve().parents[2]
-
-
-def _kill_nodes(pids_file: Path) -> None:
-    """SIGKILL every node of a bringup that had to be stopped (they run in their own
-    sessions), and remove the shared memory that leaves behind."""
-    pids = json.loads(pids_file.read_text()) if pids_file.exists() else {}
-    for name, pid in pids.items():
-        if name != "domain_id":
-            try:
-                os.kill(pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-    clean_shm_zombies()
 
 
 @pytest.fixture(scope="module")
 def recorded_cruise(tmp_path_factory):
     """A short lockstep cruise run through the graph, with ``bringup.py --report``, on this
-    test run's domain. bringup stops its nodes by PID; on a timeout it gets SIGINT (its clean
-    stop), then SIGKILL, and so does every node it started (``logs/pids.json``)."""
+    test run's domain; bringup and every node it started are stopped by PID whatever happens
+    (``ros_harness.Bringup``)."""
     out = tmp_path_factory.mktemp("graph") / "cruise"
-    proc = subprocess.Popen([sys.executable, str(REPO / "bringup.py"), "--phase", "cruise",
-                             "--duration", str(DURATION_S), "--out", str(out), "--report",
-                             "--domain-id", os.environ["ROS_DOMAIN_ID"]],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    run = Bringup(out, "--phase", "cruise", "--duration", str(DURATION_S), "--report")
     try:
-        stdout, stderr = proc.communicate(timeout=180)
+        code = run.communicate(timeout_s=180)
     finally:
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
-            try:
-                proc.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(timeout=10)
-            _kill_nodes(out / "logs" / "pids.json")
-    assert proc.returncode in (0, 1), stderr
+        run.kill_all()
+    stdout, stderr = run.stdout, run.stderr
+    assert code in (0, 1), stderr
     assert (out / "report" / "report.md").is_file(), stdout + stderr
     return out, json.loads((out / "metrics.json").read_text())
 

@@ -1,4 +1,4 @@
-"""Fixtures of the ROS 2 integration tests (see ros_harness): ``bringup``, ``observer``."""
+"""Fixtures of the ROS 2 integration tests (see tests/ros_harness.py): ``bringup``, ``observer``."""
 from __future__ import annotations
 
 from pathlib import Path

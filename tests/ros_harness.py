@@ -1,4 +1,5 @@
-"""Helpers of the ROS 2 integration tests: a bringup subprocess stopped by PID, waiting.
+"""Helpers of the tests that start a ROS graph (tests/ros, tests/report): a bringup subprocess
+stopped by PID, waiting.
 
 Every graph a test starts uses the ROS_DOMAIN_ID that tests/conftest.py reserved for this
 pytest run and localhost-only discovery. ``bringup`` starts ``python bringup.py ...`` and,
@@ -16,7 +17,7 @@ from pathlib import Path
 
 from tailsitter_bringup.processes import clean_shm_zombies
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[1]
 DOMAIN_ID = int(os.environ["ROS_DOMAIN_ID"])
 
 
