@@ -6,9 +6,11 @@ bringup runs it as ``python -m examples.fixed_pid_controller.node --ros-args --p
 RUN/params/awpid.yaml`` (from the repository's root), like the shipped node. What it does is
 the contract of docs/extending.md:
 
-- node name ``awpid``; every endpoint of that row of the topic table, with the table's QoS
-  (``GraphNode.publisher`` / ``subscription``): it subscribes ``wnn/sensitivity`` although
-  this controller ignores it, because the start waits until every endpoint has matched;
+- node name ``awpid``; every endpoint of that row of the topic table, with the table's QoS:
+  ``GraphNode`` creates the row's publishers (``wind/estimate`` too, which this controller
+  never publishes), the node its subscriptions (``GraphNode.subscription``); it subscribes
+  ``wnn/sensitivity`` although it ignores it, because the start waits until every endpoint
+  has matched;
 - a ``ready`` event once they have (``GraphNode.start_ready_check``);
 - for each measured state k and the measured air data of the same stamp: ``actuators``
   stamped with state k's stamp (what the lockstep sim waits for), then ``reference`` and
@@ -44,10 +46,6 @@ class FixedPidNode(ros_io.GraphNode):
             load_config(), float(self.required_param("controller.guidance.airspeed_mps")),
             float(self.required_param("controller.guidance.theta_trim_rad")),
             np.array(self.required_param("initial_command"), dtype=np.float64), 1.0 / self.rate_hz)
-        self._actuators = self.publisher(topics.ACTUATORS)
-        self._reference = self.publisher(topics.REFERENCE)
-        self._gains = self.publisher(topics.AWPID_GAINS)
-        self._wind = self.publisher(topics.WIND_ESTIMATE)  # the role's row: declared, not published (no estimate)
         self._states: dict[int, np.ndarray] = {}  # stamp ns -> measured x13
         self._air_data: dict[int, np.ndarray] = {}  # stamp ns -> measured [Va alpha beta]
         self.subscription(topics.STATE_MEASURED, self._on_state, raw=True)
@@ -74,9 +72,9 @@ class FixedPidNode(ros_io.GraphNode):
         x13, air_data = self._states.pop(stamp), self._air_data.pop(stamp)
         out = self.controller.step(ros_io.step_time(stamp, self.rate_hz), x13, NO_SENSITIVITY,
                                    air_data)
-        self._actuators.publish(ros_io.actuators_cdr(out.command, stamp))
-        self._reference.publish(ros_io.odometry_cdr(out.reference, stamp))
-        self._gains.publish(ros_io.multiarray_cdr(out.gains, ros_io.GAIN_AXES))
+        self.publish(topics.ACTUATORS, out.command, stamp)  # each as the topic table lays it out
+        self.publish(topics.REFERENCE, out.reference, stamp)
+        self.publish(topics.AWPID_GAINS, out.gains, stamp)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -31,13 +31,13 @@ def test_x13_odometry_round_trip_is_exact_through_cdr():
 
 def test_arrays_keep_shape_labels_and_bits():
     sensitivity = RNG.normal(size=(12, 4))
-    msg = _through_cdr(ros_io.multiarray(sensitivity, ros_io.SENSITIVITY_AXES))
+    msg = _through_cdr(ros_io.multiarray(sensitivity, topics.SENSITIVITY_AXES))
     assert msg.layout.dim[0].label.startswith("output=pn,pe,pd,")
     assert msg.layout.dim[1].label == "input=delta_a,delta_e,delta_t,delta_r"
     assert [d.stride for d in msg.layout.dim] == [48, 4]
     assert np.array_equal(ros_io.array_from_multiarray(msg), sensitivity)
     with pytest.raises(ValueError, match="does not match"):
-        ros_io.multiarray(np.zeros(3), ros_io.ERROR_AXES)
+        ros_io.multiarray(np.zeros(3), topics.Y12_AXES)
 
 
 def test_actuators_by_name_and_bad_names_named():
@@ -193,9 +193,11 @@ def test_vector3_stamped_cdr_equals_rclpy_bit_for_bit():
     back, the same bytes but for zeroed padding."""
     t_ns = 12_340_000_000
     air_data = np.array([19.87654321, -0.0123, 1e-17])
-    cdr = ros_io.air_data_cdr(air_data, t_ns)
+    cdr = ros_io.encode(topics.AIR_DATA, air_data, t_ns)
     assert _same_message(cdr, ros_io.vector3_stamped(air_data, t_ns, topics.BODY_FRAME))
-    assert _same_message(ros_io.euler_cdr(air_data, t_ns),
+    assert _same_message(ros_io.encode(topics.EULER, air_data, t_ns),
+                         ros_io.vector3_stamped(air_data, t_ns, topics.WORLD_FRAME))
+    assert _same_message(ros_io.encode(topics.WIND_ESTIMATE, air_data, t_ns),  # NED, map_ned
                          ros_io.vector3_stamped(air_data, t_ns, topics.WORLD_FRAME))
     stamp, decoded = ros_io.values_from_vector3_stamped_cdr(cdr)
     assert stamp == t_ns and np.array_equal(decoded, air_data)
@@ -206,15 +208,15 @@ def test_vector3_stamped_cdr_equals_rclpy_bit_for_bit():
 def test_multiarray_cdr_equals_rclpy_bit_for_bit():
     """Sensitivity, errors, estimates and gains go out as CDR bytes made without rclpy."""
     sensitivity = RNG.normal(size=(12, 4))
-    cdr = ros_io.multiarray_cdr(sensitivity, ros_io.SENSITIVITY_AXES)
-    assert cdr == serialize_message(ros_io.multiarray(sensitivity, ros_io.SENSITIVITY_AXES))
-    decoded = ros_io.array_from_multiarray_cdr(cdr, ros_io.SENSITIVITY_AXES)
+    cdr = ros_io.multiarray_cdr(sensitivity, topics.SENSITIVITY_AXES)
+    assert cdr == serialize_message(ros_io.multiarray(sensitivity, topics.SENSITIVITY_AXES))
+    decoded = ros_io.array_from_multiarray_cdr(cdr, topics.SENSITIVITY_AXES)
     assert np.array_equal(decoded, sensitivity)
-    gains = ros_io.multiarray_cdr(np.ones((4, 3)), ros_io.GAIN_AXES)
+    gains = ros_io.multiarray_cdr(np.ones((4, 3)), topics.GAIN_AXES)
     with pytest.raises(ValueError, match="not laid out as"):
-        ros_io.array_from_multiarray_cdr(gains, ros_io.SENSITIVITY_AXES)
+        ros_io.array_from_multiarray_cdr(gains, topics.SENSITIVITY_AXES)
     with pytest.raises(ValueError, match="does not match"):
-        ros_io.multiarray_cdr(np.zeros(3), ros_io.ERROR_AXES)
+        ros_io.multiarray_cdr(np.zeros(3), topics.Y12_AXES)
 
 
 class _Unacked:
@@ -279,11 +281,11 @@ def test_undecodable_state_sensitivity_and_air_data_are_rejected_inputs():
     try:
         state = ros_io.odometry_cdr(np.arange(13.0), 7)
         assert node.decoded(topics.STATE_MEASURED, ros_io.x13_from_odometry_cdr, state)[0] == 7
-        sensitivity = ros_io.multiarray_cdr(np.zeros((12, 4)), ros_io.SENSITIVITY_AXES)
+        sensitivity = ros_io.multiarray_cdr(np.zeros((12, 4)), topics.SENSITIVITY_AXES)
         cases = [(topics.STATE_MEASURED, ros_io.x13_from_odometry_cdr, state[:40]),
                  (topics.STATE_MEASURED, ros_io.x13_from_odometry_cdr, b"\x01\x00" + state[2:]),
                  (topics.WNN_SENSITIVITY,
-                  lambda cdr: ros_io.array_from_multiarray_cdr(cdr, ros_io.SENSITIVITY_AXES),
+                  lambda cdr: ros_io.array_from_multiarray_cdr(cdr, topics.SENSITIVITY_AXES),
                   sensitivity[:-8]),
                  (topics.AIR_DATA_MEASURED, ros_io.values_from_vector3_stamped_cdr, b"")]
         for topic, decode, bad in cases:
@@ -319,3 +321,45 @@ def test_bringups_fastdds_profile_is_read_without_parser_errors():
                           env=env, capture_output=True, text=True, timeout=60)
     assert node.returncode == 0 and "created" in node.stdout, node.stderr
     assert "XMLPARSER" not in node.stdout + node.stderr, node.stdout + node.stderr
+
+
+def _reference_message(row: topics.Topic, value, t_ns: int):
+    """The message a node of your own builds by hand for ``row`` (the for-your-own-node
+    constructors), to check the table-driven :func:`ros_io.encode` against."""
+    if row.type == "rosgraph_msgs/msg/Clock":
+        return ros_io.clock_message(t_ns)
+    if row.type == "nav_msgs/msg/Odometry":
+        return ros_io.odometry_from_x13(value, t_ns)
+    if row.type == "geometry_msgs/msg/Vector3Stamped":
+        return ros_io.vector3_stamped(value, t_ns, row.frame_id)
+    if row.type == "sensor_msgs/msg/Imu":
+        return ros_io.imu_message(value[:4], value[4:7], value[7:], t_ns)
+    if row.type == "sensor_msgs/msg/JointState":
+        return ros_io.actuators_message(value, t_ns)
+    if row.type == "std_msgs/msg/Float64MultiArray":
+        return ros_io.multiarray(value, row.axes)
+    raise AssertionError(f"no reference message for {row.type}")
+
+
+def test_every_per_step_topic_is_published_as_its_row_declares():
+    """GraphNode.publish lays a value out by the table row alone (type, axes, frame): for every
+    per-step topic the same message as the hand-built one, exact, with the row's frame."""
+    for row in topics.TOPICS:
+        if row.name == topics.EVENTS:  # JSON events: GraphNode.event
+            continue
+        shape = tuple(len(names) for _, names in row.axes)
+        value, t_ns = RNG.normal(size=shape), int(RNG.integers(0, 10**12))
+        decoded = deserialize_message(ros_io.encode(row.name, value, t_ns), ros_io.message_type(row.name))
+        assert decoded == _reference_message(row, value, t_ns), row.name
+        if row.type == "geometry_msgs/msg/Vector3Stamped":
+            assert decoded.header.frame_id == row.frame_id
+    with pytest.raises(ValueError, match="does not match"):
+        ros_io.encode(topics.AWPID_GAINS, np.zeros((3, 4)), 0)
+    with pytest.raises(ValueError, match="joints"):
+        ros_io.encode(topics.ACTUATORS, np.zeros(3), 0)
+
+
+def test_a_string_topic_needs_no_code_of_its_own():
+    """A String row (a mode, say) publishes its value's text: declaring the row is enough."""
+    cdr = ros_io.encode(topics.EVENTS, "hover", 0)
+    assert deserialize_message(cdr, ros_io.message_type(topics.EVENTS)).data == "hover"

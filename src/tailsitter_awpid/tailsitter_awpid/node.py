@@ -83,7 +83,7 @@ class PhaseCommandCore:
 
 
 def _sensitivity_from_cdr(cdr: bytes) -> np.ndarray:
-    return ros_io.array_from_multiarray_cdr(cdr, ros_io.SENSITIVITY_AXES)
+    return ros_io.array_from_multiarray_cdr(cdr, topics.SENSITIVITY_AXES)
 
 
 class AwpidNode(ros_io.GraphNode):
@@ -91,10 +91,6 @@ class AwpidNode(ros_io.GraphNode):
         super().__init__(topics.AWPID)
         self.core = make_core(self)
         self.core.warm_up()  # before "ready": no first-step compile delay in real time
-        self._actuators = self.publisher(topics.ACTUATORS)
-        self._reference = self.publisher(topics.REFERENCE)
-        self._gains = self.publisher(topics.AWPID_GAINS)
-        self._wind = self.publisher(topics.WIND_ESTIMATE)
         self.subscription(topics.STATE_MEASURED, self._on_state, raw=True)
         self.subscription(topics.WNN_SENSITIVITY, self._on_sensitivity, raw=True)
         self.subscription(topics.AIR_DATA_MEASURED, self._on_air_data, raw=True)
@@ -133,11 +129,11 @@ class AwpidNode(ros_io.GraphNode):
             t = self.core.time_of(stamp)
             self.live.before_step(stamp)
             out = self.core.step(t, x13, sensitivity, air_data)
-            self._actuators.publish(ros_io.actuators_cdr(out.command, stamp))
+            self.publish(topics.ACTUATORS, out.command, stamp)
             if out.reference is not None:  # observers only: after the command
-                self._reference.publish(ros_io.odometry_cdr(out.reference, stamp))
-                self._gains.publish(ros_io.multiarray_cdr(out.gains, ros_io.GAIN_AXES))
-                self._wind.publish(ros_io.wind_cdr(out.wind_ned, stamp))
+                self.publish(topics.REFERENCE, out.reference, stamp)
+                self.publish(topics.AWPID_GAINS, out.gains, stamp)
+                self.publish(topics.WIND_ESTIMATE, out.wind_ned, stamp)
             for name in out.events:
                 self.event(name, t, origin=topics.CONTROLLER_ORIGIN,
                            step=ros_io.step_of_stamp(stamp, self.core.rate_hz))

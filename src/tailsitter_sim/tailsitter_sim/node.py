@@ -129,9 +129,6 @@ class SimNode(ros_io.GraphNode):
         if self.realtime and priority > 0:
             os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
         self.lockstep_timeout_s = float(self.param("lockstep_timeout_s", 10.0))
-        self._pub = {name: self.publisher(name) for name in
-                     (topics.CLOCK, topics.STATE, topics.STATE_MEASURED, topics.EULER, topics.IMU,
-                      topics.AIR_DATA, topics.AIR_DATA_MEASURED)}
         self.subscription(topics.ACTUATORS, self._on_actuators, raw=True)
         self.subscription(topics.EVENTS, self._on_event)
         self._ready_nodes: set[str] = set()
@@ -184,17 +181,15 @@ class SimNode(ros_io.GraphNode):
         only observers (recorder, ros2 CLI) read."""
         t_ns = self.t_ns = self.core.stamp_ns(self.k)
         self._published_at.append(time.monotonic())
-        x_meas = self.core.measured_x13()
-        pub = self._pub
-        pub[topics.AIR_DATA_MEASURED].publish(ros_io.air_data_cdr(self.core.measured_air_data(), t_ns))
-        pub[topics.STATE_MEASURED].publish(ros_io.odometry_cdr(x_meas, t_ns))
+        core, x_meas = self.core, self.core.measured_x13()
+        self.publish(topics.AIR_DATA_MEASURED, core.measured_air_data(), t_ns)
+        self.publish(topics.STATE_MEASURED, x_meas, t_ns)
         self.awaiting_since = time.monotonic()
-        pub[topics.CLOCK].publish(ros_io.clock_cdr(t_ns))
-        pub[topics.STATE].publish(ros_io.odometry_cdr(self.core.true_x13(), t_ns))
-        pub[topics.EULER].publish(ros_io.euler_cdr(self.core.euler(), t_ns))
-        gyro, specific_force = self.core.imu()
-        pub[topics.IMU].publish(ros_io.imu_cdr(x_meas[QUATERNION], gyro, specific_force, t_ns))
-        pub[topics.AIR_DATA].publish(ros_io.air_data_cdr(self.core.air_data(), t_ns))
+        self.publish(topics.CLOCK, None, t_ns)
+        self.publish(topics.STATE, core.true_x13(), t_ns)
+        self.publish(topics.EULER, core.euler(), t_ns)
+        self.publish(topics.IMU, np.concatenate((x_meas[QUATERNION], *core.imu())), t_ns)
+        self.publish(topics.AIR_DATA, core.air_data(), t_ns)
 
     def _advance(self, command: np.ndarray) -> None:
         """Apply ``command`` over [t_k, t_k+1); publish step k+1 or end the phase."""

@@ -88,12 +88,6 @@ class WnnIdNode(ros_io.GraphNode):
         self.core.warm_up()  # before "ready": no first-step compile delay in real time
         self.realtime = bool(self.param("realtime", False))
         self.rate_hz = float(self.required_param("rate_hz"))
-        # every kind's topic (the table is static); the phase's identifiers publish on theirs
-        self._estimates = {name: self.publisher(topics.identifier_estimate(name))
-                           for name in topics.IDENTIFIER_NAMES}
-        self._estimate = self.publisher(topics.WNN_ESTIMATE)
-        self._sensitivity = self.publisher(topics.WNN_SENSITIVITY)
-        self._error = self.publisher(topics.WNN_ERROR)
         self.subscription(topics.STATE_MEASURED, self._on_state, raw=True)
         self.subscription(topics.ACTUATORS, self._on_actuators, raw=True)
         self.subscription(topics.EVENTS, self._on_event)
@@ -147,11 +141,11 @@ class WnnIdNode(ros_io.GraphNode):
         self.live.before_step(stamp)
         outputs = self.core.update(u_prev, state12_from_x13(x13))
         out = outputs[self.core.drive]
-        self._sensitivity.publish(ros_io.multiarray_cdr(out.sensitivity, ros_io.SENSITIVITY_AXES))
-        self._estimate.publish(ros_io.odometry_cdr(x13_from_state12(out.y_hat), stamp))
-        self._error.publish(ros_io.multiarray_cdr(out.error, ros_io.ERROR_AXES))
-        for name, output in outputs.items():
-            self._estimates[name].publish(ros_io.multiarray_cdr(output.y_hat, ros_io.ERROR_AXES))
+        self.publish(topics.WNN_SENSITIVITY, out.sensitivity, stamp)
+        self.publish(topics.WNN_ESTIMATE, x13_from_state12(out.y_hat), stamp)
+        self.publish(topics.WNN_ERROR, out.error, stamp)
+        for name, output in outputs.items():  # every kind has its topic (the table is static)
+            self.publish(topics.identifier_estimate(name), output.y_hat, stamp)
         for kind in self.core.new_events():
             self.event(kind, ros_io.step_time(stamp, self.rate_hz), origin=topics.IDENTIFIER_ORIGIN,
                        step=ros_io.step_of_stamp(stamp, self.rate_hz))

@@ -40,12 +40,10 @@ from tailsitter_sim.ros.topics import (
     ACTUATORS, AIR_DATA, AIR_DATA_MEASURED, AWPID_GAINS, CLOCK, EULER, EVENTS,
     FLIGHT_EVENT_ORIGINS, IDENTIFIER_COUNTERS_EVENT, IDENTIFIER_NAMES, PARAMETER_EVENT, REFERENCE,
     SIM, STATE, STATE_MEASURED, WIND_ESTIMATE, WNN_ERROR, WNN_ESTIMATE, WNN_SENSITIVITY, identifier_estimate,
-    parameter_event_name,
+    BY_NAME, parameter_event_name,
 )
 
 NS_PER_S = 1_000_000_000
-AIR_DATA_NAMES = ("Va", "alpha", "beta")  # x, y, z of air_data and air_data/measured
-WIND_NAMES = ("x", "y", "z")  # wind/estimate: north, east, down (m/s)
 #: Errors the rosbags readers raise on a missing, unreadable or corrupt bag.
 _READ_ERRORS = (AnyReaderError, ReaderError, SerdeError, OSError, ValueError, KeyError, EOFError)
 
@@ -227,9 +225,10 @@ def _event(log_t: float, text: str) -> Event:
 
 _ODOMETRY = {STATE: "state", STATE_MEASURED: "measured", WNN_ESTIMATE: "estimate",
              REFERENCE: "reference"}
-_VECTOR3 = {EULER: ("euler", ("phi", "theta", "psi")), AIR_DATA: ("air_data", AIR_DATA_NAMES),
-            AIR_DATA_MEASURED: ("measured_air_data", AIR_DATA_NAMES),
-            WIND_ESTIMATE: ("wind_estimate", WIND_NAMES)}
+#: Vector3Stamped topics: (field, the x y z labels of the topic table's row)
+_VECTOR3 = {topic_name: (field, BY_NAME[topic_name].labels) for topic_name, field in (
+    (EULER, "euler"), (AIR_DATA, "air_data"), (AIR_DATA_MEASURED, "measured_air_data"),
+    (WIND_ESTIMATE, "wind_estimate"))}
 _IDENTIFIER_ESTIMATES = {identifier_estimate(name): f"identifier.{name}" for name in IDENTIFIER_NAMES}
 _MULTIARRAY = {AWPID_GAINS: "gains", WNN_ERROR: "wnn_error", WNN_SENSITIVITY: "sensitivity",
                **_IDENTIFIER_ESTIMATES}

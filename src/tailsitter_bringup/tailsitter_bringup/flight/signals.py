@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from tailsitter_sim.frames import GAIN_NAMES, INPUT_NAMES, STATE_NAMES, X13_NAMES
+from tailsitter_sim.frames import INPUT_NAMES, STATE_NAMES, X13_NAMES
 from tailsitter_sim.ros import topics
 
 
@@ -48,7 +48,7 @@ class Signal:
         return f"{self.name}.{identifier}" if self.per_identifier else self.name
 
 
-_GAIN_LABELS = tuple(f"{c}.{g}" for c in INPUT_NAMES for g in GAIN_NAMES)
+_GAIN_LABELS = topics.topic(topics.AWPID_GAINS).labels  # delta_a.kp, ..., delta_r.kd
 
 SIGNALS: dict[str, Signal] = {s.name: s for s in (
     Signal("t", (), ("t",), "s", "plant", topics.CLOCK, "sim time t_k of state k"),

@@ -48,7 +48,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray, Header, MultiArrayDimension, String
 
 from . import topics
-from ..frames import GAIN_NAMES, INPUT_NAMES, STATE_NAMES
+from ..frames import INPUT_NAMES
 
 NS_PER_S = 1_000_000_000
 ACK_POLL_S = 0.1
@@ -291,21 +291,6 @@ def values_from_vector3_stamped_cdr(cdr: bytes) -> tuple[int, np.ndarray]:
     return cdr_stamp_ns(cdr), np.array(_VECTOR3.unpack_from(cdr, _doubles_at(cdr, 1)))
 
 
-def euler_cdr(euler: np.ndarray, t_ns: int) -> bytes:
-    """(phi, theta, psi) in rad, ZYX, of ``base_link_frd`` in ``map_ned``."""
-    return vector3_stamped_cdr(euler, t_ns, topics.WORLD_FRAME)
-
-
-def wind_cdr(wind_ned: np.ndarray, t_ns: int) -> bytes:
-    """Wind (north, east, down; m/s, where the air moves to) in ``map_ned``."""
-    return vector3_stamped_cdr(wind_ned, t_ns, topics.WORLD_FRAME)
-
-
-def air_data_cdr(air_data: np.ndarray, t_ns: int) -> bytes:
-    """[Va alpha beta] (m/s, rad, rad) of ``base_link_frd`` relative to the air."""
-    return vector3_stamped_cdr(air_data, t_ns, topics.BODY_FRAME)
-
-
 def imu_message(e: np.ndarray, rates: np.ndarray, specific_force: np.ndarray, t_ns: int) -> Imu:
     """Attitude ``e`` (e0..e3), body rates (rad/s) and specific force (m/s^2), base_link_frd.
 
@@ -371,21 +356,29 @@ def _cdr_string(text: str) -> bytes:
     return _U32.pack(len(data)) + data + b"\x00" * (-len(data) % 4)
 
 
-@lru_cache(maxsize=1)
-def _actuators_template() -> tuple[bytes, bytes]:
-    """(bytes from after the stamp to the positions, bytes after them)."""
-    middle = (_cdr_string("") + _U32.pack(len(INPUT_NAMES))
-              + b"".join(_cdr_string(name) for name in INPUT_NAMES) + _U32.pack(len(INPUT_NAMES)))
+@lru_cache(maxsize=4)
+def _actuators_template(names: tuple[str, ...] = INPUT_NAMES) -> tuple[bytes, bytes]:
+    """(bytes from after the stamp to the positions, bytes after them) of a JointState
+    naming ``names``."""
+    middle = (_cdr_string("") + _U32.pack(len(names))
+              + b"".join(_cdr_string(name) for name in names) + _U32.pack(len(names)))
     middle += b"\x00" * (_cdr_align(12 + len(middle), 8) - 12 - len(middle))
     return middle, _U32.pack(0) + _U32.pack(0)
 
 
+def joint_state_cdr(positions: np.ndarray, t_ns: int, names: tuple[str, ...]) -> bytes:
+    """A JointState naming ``names`` with ``positions`` (float64) and no velocity or effort,
+    as serialized CDR bytes (what rclpy sends, with the padding zeroed)."""
+    middle, tail = _actuators_template(names)
+    values = np.ascontiguousarray(positions, dtype="<f8")
+    if values.shape != (len(names),):
+        raise ValueError(f"{values.shape} positions for the {len(names)} joints {names}")
+    return _CDR_LE + _STAMP.pack(*divmod(int(t_ns), NS_PER_S)) + middle + values.tobytes() + tail
+
+
 def actuators_cdr(command: np.ndarray, t_ns: int) -> bytes:
     """:func:`actuators_message` as serialized CDR bytes, ready for ``publish``."""
-    middle, tail = _actuators_template()
-    c = np.asarray(command, dtype=np.float64)
-    return (_CDR_LE + _STAMP.pack(*divmod(int(t_ns), NS_PER_S)) + middle
-            + _COMMAND.pack(float(c[0]), float(c[1]), float(c[2]), float(c[3])) + tail)
+    return joint_state_cdr(command, t_ns, INPUT_NAMES)
 
 
 def stamp_and_command_from_actuators_cdr(cdr: bytes) -> tuple[int, np.ndarray]:
@@ -477,9 +470,34 @@ def array_from_multiarray_cdr(cdr: bytes, axes: Sequence[tuple[str, Sequence[str
     return np.frombuffer(cdr, dtype="<f8", offset=len(prefix)).reshape(shape).copy()
 
 
-SENSITIVITY_AXES = (("output", STATE_NAMES), ("input", INPUT_NAMES))
-ERROR_AXES = (("output", STATE_NAMES),)  # also every identifier's estimate y_hat (12)
-GAIN_AXES = (("channel", INPUT_NAMES), ("gain", GAIN_NAMES))
+
+
+# --- any table topic ---------------------------------------------------------------------------
+
+def _imu_value_cdr(row: topics.Topic, value, t_ns: int) -> bytes:
+    v = np.asarray(value, dtype=np.float64)
+    return imu_cdr(v[0:4], v[4:7], v[7:10], t_ns)
+
+
+_ENCODERS: dict[str, Callable[[topics.Topic, object, int], bytes]] = {
+    "rosgraph_msgs/msg/Clock": lambda row, value, t_ns: clock_cdr(t_ns),
+    "nav_msgs/msg/Odometry": lambda row, value, t_ns: odometry_cdr(value, t_ns),
+    "geometry_msgs/msg/Vector3Stamped":
+        lambda row, value, t_ns: vector3_stamped_cdr(value, t_ns, row.frame_id),
+    "sensor_msgs/msg/Imu": _imu_value_cdr,
+    "sensor_msgs/msg/JointState": lambda row, value, t_ns: joint_state_cdr(value, t_ns, row.labels),
+    "std_msgs/msg/Float64MultiArray": lambda row, value, t_ns: multiarray_cdr(value, row.axes),
+    "std_msgs/msg/String": lambda row, value, t_ns: serialize_message(String(data=str(value))),
+}
+"""Message type -> (row, value, stamp ns) -> CDR bytes, as the row's ``axes`` and ``frame_id``
+lay the value out (topics.Topic)."""
+
+
+def encode(topic_name: str, value, t_ns: int) -> bytes:
+    """``value`` as the serialized message of table topic ``topic_name``, stamped ``t_ns``
+    (where the type has a stamp): laid out by the row's ``axes`` and ``frame_id``."""
+    row = topics.topic(topic_name)
+    return _ENCODERS[row.type](row, value, t_ns)
 
 
 # --- events -----------------------------------------------------------------------------------
@@ -500,9 +518,11 @@ def parse_event(msg: String) -> dict:
 class GraphNode(Node):
     """A tailsitter node: table endpoints, events, the ready handshake, a clean finish.
 
-    Subclasses create their endpoints through :meth:`publisher` / :meth:`subscription` (QoS
-    from the topic table), call :meth:`check_ready` from a timer until every endpoint has
-    matched the peers the table expects among the ``graph_nodes`` parameter, and complete
+    The node has a publisher for every table row that names it a publisher and publishes a
+    value on one with :meth:`publish` (the message laid out as the row declares); subscribers
+    are created through :meth:`subscription` (QoS from the topic table). Subclasses call
+    :meth:`start_ready_check`, which polls until every endpoint has matched the peers the
+    table expects among the ``graph_nodes`` parameter, and complete
     :attr:`finished` with an exit code to end the process. Once every parameter is declared,
     a node calls :meth:`declare_read_only` (awpid and wnn_id through ``live.LiveParameters``,
     which keeps their live parameters writable).
@@ -516,7 +536,9 @@ class GraphNode(Node):
         self.ready = False
         self.hurry = False  # set by SIGTERM (or a second signal): finish without waiting
         self._endpoints: dict[tuple[str, str], object] = {}
-        self._events = self.publisher(topics.EVENTS)
+        for row in topics.published_by(name):
+            self.publisher(row.name)
+        self._events = self.publisher(topics.EVENTS)  # every node's, in the table or not
         self._ready_timer = None
 
     def param(self, name: str, default):
@@ -540,10 +562,19 @@ class GraphNode(Node):
             self.declare_parameter(name, value, ParameterDescriptor(read_only=True))
 
     def publisher(self, topic_name: str):
-        row = topics.topic(topic_name)
-        pub = self.create_publisher(message_type(topic_name), topic_name, qos_profile(row.qos))
-        self._endpoints[("pub", topic_name)] = pub
+        """The publisher of table topic ``topic_name`` (created once, QoS from the table; every
+        row that names this node as a publisher has one from the start)."""
+        pub = self._endpoints.get(("pub", topic_name))
+        if pub is None:
+            row = topics.topic(topic_name)
+            pub = self.create_publisher(message_type(topic_name), topic_name, qos_profile(row.qos))
+            self._endpoints[("pub", topic_name)] = pub
         return pub
+
+    def publish(self, topic_name: str, value, t_ns: int) -> None:
+        """Publish ``value`` (stamp ``t_ns``) on table topic ``topic_name`` as its row declares
+        the message (:func:`encode`): what a node does with each signal it produces."""
+        self._endpoints[("pub", topic_name)].publish(encode(topic_name, value, t_ns))
 
     def subscription(self, topic_name: str, callback: Callable, *, raw: bool = False):
         row = topics.topic(topic_name)

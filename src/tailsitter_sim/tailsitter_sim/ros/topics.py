@@ -1,12 +1,16 @@
 """The one table of the ROS 2 graph: every topic, its type, publisher, subscribers and QoS.
 
 ROS-free on purpose: the recorder, the bag writer, the benchmarks and the tests read the same
-table. ``tailsitter_sim.ros_io`` turns the QoS entries into ``rclpy.qos.QoSProfile`` objects.
+table. ``tailsitter_sim.ros.io`` turns the QoS entries into ``rclpy.qos.QoSProfile`` objects
+and, by each row's ``axes`` and ``frame_id``, a node's value into the row's message
+(``GraphNode.publish``): a new topic is a row here plus the node's producer of its value.
 All topics are under ``/tailsitter``, plus ``/clock``; docs/ros.md lists them with the reason
 for each (``state/measured``, ``air_data``, ``air_data/measured`` and one
 ``identifiers/<name>/estimate`` per identifier included).
 """
 from dataclasses import dataclass
+
+from ..frames import GAIN_NAMES, INPUT_NAMES, STATE_NAMES, X13_NAMES
 
 NAMESPACE = "/tailsitter"
 
@@ -51,9 +55,19 @@ EVENTS_QOS = Qos(reliability="reliable", durability="transient_local", history="
 FINISH_ACK_TIMEOUT_S = 10.0
 
 
+Axes = tuple[tuple[str, tuple[str, ...]], ...]
+
+
 @dataclass(frozen=True)
 class Topic:
-    """One row of the topic table."""
+    """One row of the topic table.
+
+    ``axes``: the labelled axes of the value a node publishes on it (its shape is their
+    lengths; ``()`` for ``/clock``, whose value is the stamp, and for String topics):
+    Odometry ``x13``; Vector3Stamped the meaning of x, y, z; Imu ``e0..e3``, the body rates,
+    the specific force; JointState the joint names; Float64MultiArray its layout dimensions.
+    ``frame_id``: header.frame_id of a Vector3Stamped.
+    """
 
     name: str  # fully qualified topic name
     type: str  # ROS 2 interface name, "pkg/msg/Type"
@@ -61,6 +75,18 @@ class Topic:
     subscribers: tuple[str, ...]  # node names that subscribe to it
     qos: Qos
     content: str
+    axes: Axes = ()
+    frame_id: str = ""
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        """The value's flattened column names, row-major (two axes: ``row.col``)."""
+        if not self.axes:
+            return ()
+        if len(self.axes) == 1:
+            return self.axes[0][1]
+        (_, rows), (_, cols) = self.axes
+        return tuple(f"{r}.{c}" for r in rows for c in cols)
 
 
 def _under(relative: str) -> str:
@@ -84,6 +110,13 @@ def identifier_estimate(name: str) -> str:
     return IDENTIFIER_ESTIMATE.format(name)
 
 
+X13_AXES: Axes = (("x13", X13_NAMES),)
+AIR_DATA_AXES: Axes = (("air_data", ("Va", "alpha", "beta")),)
+IMU_NAMES = ("e0", "e1", "e2", "e3", "p", "q", "r", "ax", "ay", "az")  # rad/s; m/s^2 specific force
+SENSITIVITY_AXES: Axes = (("output", STATE_NAMES), ("input", INPUT_NAMES))
+Y12_AXES: Axes = (("output", STATE_NAMES),)  # an identifier's error or estimate y_hat (12)
+GAIN_AXES: Axes = (("channel", INPUT_NAMES), ("gain", GAIN_NAMES))
+
 _ALL_NODES = GRAPH_NODES
 TOPICS: tuple[Topic, ...] = (
     # every node runs with use_sim_time, so each one's TimeSource subscribes /clock (the
@@ -91,35 +124,40 @@ TOPICS: tuple[Topic, ...] = (
     Topic("/clock", "rosgraph_msgs/msg/Clock", (SIM,), _ALL_NODES, DATA_QOS,
           "simulated time; every node runs with use_sim_time"),
     Topic(_under("state"), "nav_msgs/msg/Odometry", (SIM,), (RECORDER,), DATA_QOS,
-          "true state x13: pose in map_ned, twist in base_link_frd"),
+          "true state x13: pose in map_ned, twist in base_link_frd", X13_AXES),
     Topic(_under("state/measured"), "nav_msgs/msg/Odometry", (SIM,), (WNN_ID, AWPID, RECORDER),
-          DATA_QOS, "measured state (seeded sensor noise; equals state when noise is off)"),
+          DATA_QOS, "measured state (seeded sensor noise; equals state when noise is off)", X13_AXES),
     Topic(_under("euler"), "geometry_msgs/msg/Vector3Stamped", (SIM,), (RECORDER,), DATA_QOS,
-          "roll, pitch, yaw (rad) of the true state"),
+          "roll, pitch, yaw (rad) of the true state", (("euler", ("phi", "theta", "psi")),), WORLD_FRAME),
     Topic(_under("imu"), "sensor_msgs/msg/Imu", (SIM,), (RECORDER,), DATA_QOS,
-          "body rates and specific force in base_link_frd"),
+          "body rates and specific force in base_link_frd", (("imu", IMU_NAMES),)),
     Topic(_under("air_data"), "geometry_msgs/msg/Vector3Stamped", (SIM,), (RECORDER,), DATA_QOS,
-          "true air data relative to wind and gusts: x = Va (m/s), y = alpha, z = beta (rad)"),
+          "true air data relative to wind and gusts: x = Va (m/s), y = alpha, z = beta (rad)",
+          AIR_DATA_AXES, BODY_FRAME),
     Topic(_under("air_data/measured"), "geometry_msgs/msg/Vector3Stamped", (SIM,),
           (AWPID, RECORDER), DATA_QOS,
-          "measured air data (seeded probe noise): x = Va (m/s), y = alpha, z = beta (rad)"),
+          "measured air data (seeded probe noise): x = Va (m/s), y = alpha, z = beta (rad)",
+          AIR_DATA_AXES, BODY_FRAME),
     Topic(_under("actuators"), "sensor_msgs/msg/JointState", (AWPID,), (SIM, WNN_ID, RECORDER),
-          DATA_QOS, "delta_a delta_e delta_t delta_r; header.stamp = stamp of the state answered"),
+          DATA_QOS, "delta_a delta_e delta_t delta_r; header.stamp = stamp of the state answered",
+          (("joint", INPUT_NAMES),)),
     Topic(_under("wnn/estimate"), "nav_msgs/msg/Odometry", (WNN_ID,), (RECORDER,), DATA_QOS,
-          "the drive identifier's estimate y_hat(k) of the state"),
+          "the drive identifier's estimate y_hat(k) of the state", X13_AXES),
     Topic(_under("wnn/sensitivity"), "std_msgs/msg/Float64MultiArray", (WNN_ID,),
-          (AWPID, RECORDER), DATA_QOS, "the drive identifier's d(output)/d(input), rows = y12, cols = delta"),
+          (AWPID, RECORDER), DATA_QOS, "the drive identifier's d(output)/d(input), rows = y12, cols = delta",
+          SENSITIVITY_AXES),
     Topic(_under("wnn/error"), "std_msgs/msg/Float64MultiArray", (WNN_ID,), (RECORDER,), DATA_QOS,
-          "the drive identifier's error e(k) per identified output"),
+          "the drive identifier's error e(k) per identified output", Y12_AXES),
     *(Topic(identifier_estimate(name), "std_msgs/msg/Float64MultiArray", (WNN_ID,), (RECORDER,),
-            DATA_QOS, f"identifier {name}'s y_hat(k), exact, output = pn..psi (12)")
+            DATA_QOS, f"identifier {name}'s y_hat(k), exact, output = pn..psi (12)", Y12_AXES)
       for name in IDENTIFIER_NAMES),
     Topic(_under("reference"), "nav_msgs/msg/Odometry", (AWPID,), (RECORDER,), DATA_QOS,
-          "the reference the controller tracks at that instant"),
+          "the reference the controller tracks at that instant", X13_AXES),
     Topic(_under("wind/estimate"), "geometry_msgs/msg/Vector3Stamped", (AWPID,), (RECORDER,),
-          DATA_QOS, "the controller's wind estimate, NED m/s (where the air moves to); stamp of the state"),
+          DATA_QOS, "the controller's wind estimate, NED m/s (where the air moves to); stamp of the state",
+          (("wind", ("x", "y", "z")),), WORLD_FRAME),
     Topic(_under("awpid/gains"), "std_msgs/msg/Float64MultiArray", (AWPID,), (RECORDER,),
-          DATA_QOS, "kp ki kd of each channel, as they adapt"),
+          DATA_QOS, "kp ki kd of each channel, as they adapt", GAIN_AXES),
     Topic(_under("events"), "std_msgs/msg/String", _ALL_NODES, (SIM, WNN_ID, RECORDER), EVENTS_QOS,
           "JSON events: ready, phase start/end, identifier counters, rejected input, crash, ..."),
 )
