@@ -27,6 +27,9 @@ class StepSchedule:
 
     def due(self, k: int) -> list:
         """The items due at or before step k, not handed out before."""
+        pending = self.pending
+        if not pending or pending[0][0] > k:  # most steps: nothing due
+            return []
         n = next((i for i, (step, _) in enumerate(self.pending) if step > k), len(self.pending))
         due, self.pending = [item for _, item in self.pending[:n]], self.pending[n:]
         return due

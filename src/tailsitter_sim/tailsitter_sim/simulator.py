@@ -93,6 +93,8 @@ class Simulator:
     ``nominal_plant`` is the vehicle file's plant: what the flight computer's side (trim,
     initial command) must use. ``plant`` is what is integrated: the vehicle with
     ``config.perturbation`` applied, its ``params`` rewritten in place by the faults.
+    ``x13`` is the true state; each step replaces the array and never writes into it, so a
+    reference taken at t_k keeps the state of t_k.
     """
 
     def __init__(self, vehicle: Vehicle | str, config: SimConfig | None = None, seed: int = 0):

@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import partial
+from operator import attrgetter
 from typing import Callable
 
 import numpy as np
@@ -47,13 +49,13 @@ def initial_command(cfg: PhaseConfig, sim: Simulator) -> np.ndarray:
     return cfg.initial_command.array()
 
 
-@dataclass
+@dataclass(slots=True)
 class Step:
     """What step k saw and produced (sample k of every signal)."""
 
     k: int
     t: float  # s, t_k
-    x_true: np.ndarray  # (13,) true x13 at t_k
+    x_true: np.ndarray  # (13,) true x13 at t_k (the simulator's array: it replaces it each step, never writes into it)
     x_meas: np.ndarray  # (13,) measured x13
     air_data: np.ndarray  # (3,) measured [Va alpha beta] (m/s, rad, rad)
     Va: float  # m/s, true airspeed
@@ -66,18 +68,19 @@ class Step:
         return self.output.command
 
 
-PRODUCERS: dict[str, Callable[[Step], object]] = {
-    "t": lambda s: s.t,
-    "x_true": lambda s: s.x_true,
-    "x_meas": lambda s: s.x_meas,
-    "Va": lambda s: s.Va,
-    "commands": lambda s: s.output.command,
-    "reference": lambda s: s.output.reference,
-    "gains": lambda s: s.output.gains,
+PRODUCERS: dict[str, Callable[..., object]] = {
+    "t": attrgetter("t"),
+    "x_true": attrgetter("x_true"),
+    "x_meas": attrgetter("x_meas"),
+    "Va": attrgetter("Va"),
+    "commands": attrgetter("output.command"),
+    "reference": attrgetter("output.reference"),
+    "gains": attrgetter("output.gains"),
     "wind_estimate": lambda s: getattr(s.output, "wind_ned", None),
-    "estimates": lambda s: {name: out.y_hat for name, out in s.identifiers.items()},
+    "estimates": lambda s, identifier: s.identifiers[identifier].y_hat,
 }
-"""Signal name -> its value in a step (None: not produced); one entry per flight.signals.SIGNALS."""
+"""Signal name -> its value in a step (None: not produced), ``(step)`` or, for a
+per-identifier signal, ``(step, identifier)``; one entry per flight.signals.SIGNALS."""
 
 
 class Hook:
@@ -109,7 +112,11 @@ class Flight:
         self.drive = cfg.identifiers.drive
         self.source = (load_command_source(cfg.command_source)(cfg, self.u_prev) if cfg.command_source
                        else make_command_source(cfg.controller, cfg.excitation, self.u_prev, seed))
-        self.hooks = list(hooks)
+        self.hooks = tuple(hooks)
+        # each boundary calls only the hooks that act there (a call costs ~0.1 us per step)
+        self._before_step, self._before_plant, self._after_step = (
+            tuple(h for h in self.hooks if getattr(type(h), name) is not getattr(Hook, name))
+            for name in ("before_step", "before_plant", "after_step"))
         self.steps = int(round(cfg.duration_s * cfg.sim.rate_hz))
         self.k = 0  # steps flown
         self._announced: dict[str, list[str]] = {IDENTIFIER_ORIGIN: [], CONTROLLER_ORIGIN: []}
@@ -125,28 +132,37 @@ class Flight:
 
     def step(self) -> Step:
         """Fly step k and return what it saw and produced."""
-        for hook in self.hooks:
+        for hook in self._before_step:
             hook.before_step(self)
-        sim = self.sim
+        sim, identifiers, announced = self.sim, self.identifiers, self._announced
         t = sim.t
         x = sim.measured_x13()
-        step = Step(self.k, t, sim.x13.copy(), x, sim.measured_air_data(), sim.air_data()[0],
-                    self.identifiers.update(self.u_prev, state12_from_x13(x)))
-        announced = self._announced
-        step.events.extend((t, name) for name in announced[IDENTIFIER_ORIGIN])
-        step.events.extend((t, kind) for kind in self.identifiers.new_events())  # first guard trips
-        step.output = self.source.step(t, x, step.identifiers[self.drive].sensitivity, step.air_data)
-        step.events.extend((t, name) for name in announced[CONTROLLER_ORIGIN])
-        step.events.extend((t, name) for name in step.output.events)
-        announced[IDENTIFIER_ORIGIN].clear()
-        announced[CONTROLLER_ORIGIN].clear()
-        for hook in self.hooks:
+        step = Step(self.k, t, sim.x13, x, sim.measured_air_data(), sim.air_data()[0],
+                    identifiers.update(self.u_prev, state12_from_x13(x)))
+        events = step.events
+        by_identifier, by_controller = announced[IDENTIFIER_ORIGIN], announced[CONTROLLER_ORIGIN]
+        if by_identifier:
+            events.extend((t, name) for name in by_identifier)
+            by_identifier.clear()
+        new = identifiers.new_events()  # first guard trips
+        if new:
+            events.extend((t, kind) for kind in new)
+        output = step.output = self.source.step(t, x, step.identifiers[self.drive].sensitivity,
+                                                step.air_data)
+        if by_controller:
+            events.extend((t, name) for name in by_controller)
+            by_controller.clear()
+        if output.events:
+            events.extend((t, name) for name in output.events)
+        for hook in self._before_plant:
             hook.before_plant(self, step)
-        command = step.output.command
-        step.events.extend((ev.t, ev.kind) for ev in sim.step(command))
+        command = output.command
+        plant_events = sim.step(command)
+        if plant_events:
+            events.extend((ev.t, ev.kind) for ev in plant_events)
         self.u_prev = command
         self.k += 1
-        for hook in self.hooks:
+        for hook in self._after_step:
             hook.after_step(self, step)
         return step
 
@@ -154,31 +170,41 @@ class Flight:
 class Recorder(Hook):
     """Stores every declared signal each step produced (flight.signals) into preallocated
     (steps, *shape) arrays, and every event; :meth:`record` is the FlightRecord of the steps
-    flown so far."""
+    flown so far.
+
+    The record keys and their producers are resolved once, at the first step (the flight's
+    identifiers are known by then); a signal whose producer gives None at a step (``reference``
+    without a controller) is not stored, and has no array until a step produces it.
+    """
 
     def __init__(self) -> None:
         self._arrays: dict[str, np.ndarray] = {}
         self._events: list[tuple[float, str]] = []
         self._n = 0
+        self._slots: list[list] = []  # [producer, array or None, key, shape] per record key
 
-    def _store(self, flight: Flight, key: str, shape: tuple[int, ...], k: int, value) -> None:
-        array = self._arrays.get(key)
-        if array is None:
-            array = self._arrays[key] = np.empty((flight.steps, *shape))
-        array[k] = value
+    def _resolve(self, step: Step) -> list[list]:
+        for name, signal in SIGNALS.items():
+            produce = PRODUCERS[name]
+            if signal.per_identifier:
+                self._slots.extend([partial(produce, identifier=identifier), None, signal.key(identifier),
+                                    signal.shape] for identifier in step.identifiers)
+            else:
+                self._slots.append([produce, None, name, signal.shape])
+        return self._slots
 
     def after_step(self, flight: Flight, step: Step) -> None:
-        for name, signal in SIGNALS.items():
-            value = PRODUCERS[name](step)
-            if value is None:
-                continue
-            if signal.per_identifier:
-                for identifier, v in value.items():
-                    self._store(flight, signal.key(identifier), signal.shape, step.k, v)
-            else:
-                self._store(flight, name, signal.shape, step.k, value)
-        self._events.extend(step.events)
-        self._n = step.k + 1
+        k = step.k
+        for slot in self._slots or self._resolve(step):
+            value = slot[0](step)
+            if value is not None:
+                array = slot[1]
+                if array is None:  # the first step that produces it
+                    array = slot[1] = self._arrays[slot[2]] = np.empty((flight.steps, *slot[3]))
+                array[k] = value
+        if step.events:
+            self._events.extend(step.events)
+        self._n = k + 1
 
     def record(self, flight: Flight) -> FlightRecord:
         return FlightRecord.from_signals({key: a[: self._n] for key, a in self._arrays.items()},

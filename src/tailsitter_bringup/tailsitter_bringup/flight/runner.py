@@ -41,7 +41,8 @@ def fly(cfg: PhaseConfig, seed: int, stop: threading.Event | None = None,
     :class:`Interrupted` with the record of the steps flown. A flag, not KeyboardInterrupt:
     raised inside a compiled numba call, that one comes out as a SystemError."""
     recorder = Recorder()
-    flight = Flight(cfg, seed, (ParameterSchedule(cfg.parameter_schedule, cfg.sim.rate_hz), recorder, *hooks))
+    schedule = (ParameterSchedule(cfg.parameter_schedule, cfg.sim.rate_hz),) if cfg.parameter_schedule else ()
+    flight = Flight(cfg, seed, (*schedule, recorder, *hooks))
     while not flight.done:
         if stop is not None and stop.is_set():
             raise Interrupted(recorder.record(flight) if flight.k else None)
