@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import importlib.resources
 import math
+from functools import lru_cache
 from pathlib import Path
 
 import yaml
@@ -167,6 +168,14 @@ def shipped_vehicles() -> list[str]:
     return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".yaml"))
 
 
+@lru_cache(maxsize=32)
+def _parsed(text: str):
+    """A vehicle file's YAML, parsed once per text: every Simulator builds two plants and a
+    campaign worker flies many flights, and parsing costs milliseconds where validating the
+    mapping costs a fraction of one. Read-only (``Vehicle.model_validate`` does not change it)."""
+    return yaml.safe_load(text)
+
+
 def load_vehicle(name_or_path: str | Path) -> Vehicle:
     """Load a shipped vehicle by name ("aerosonde", "vbat") or any vehicle YAML file by path."""
     text_name = str(name_or_path)
@@ -180,7 +189,7 @@ def load_vehicle(name_or_path: str | Path) -> Vehicle:
                 f"vehicle {text_name!r} is neither a shipped vehicle {shipped_vehicles()} nor a file")
         text, source = path.read_text(), str(path)
     try:
-        data = yaml.safe_load(text)
+        data = _parsed(text)
     except yaml.YAMLError as err:
         raise VehicleConfigError(f"vehicle file {source} is not valid YAML: {err}") from None
     return vehicle_from_dict(data, source)
