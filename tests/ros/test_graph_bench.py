@@ -1,4 +1,4 @@
-"""The graph benchmark's CPU accounting (the runs themselves are benchmarks, not tests)."""
+"""The graph benchmark's CPU accounting, and that the bare ring completes (its rates are benchmarks, not tests)."""
 import pytest
 
 from tailsitter_bringup.graph.graph_bench import _cpu_per_step, _split
@@ -17,3 +17,12 @@ def test_cpu_per_step_is_each_process_between_first_and_last_sample():
 def test_cpu_per_step_needs_two_samples_apart(samples):
     with pytest.raises(RuntimeError, match="two progress lines"):
         _cpu_per_step(samples)
+
+
+def test_the_bare_ring_flies_its_steps():
+    """The ring's null cores give the nodes every output they publish (the ring once stopped
+    at its first step when awpid came to publish a wind estimate the null output lacked, and
+    the bench printed 0 steps/s). Not a timing: only that the ring completes."""
+    from tailsitter_bringup.graph.graph_bench import bare_ring
+
+    assert bare_ring(20, timeout_s=60.0) > 0.0

@@ -54,11 +54,12 @@ class _Output:
     command: np.ndarray
     reference: np.ndarray
     gains: np.ndarray
+    wind_ned: np.ndarray
     events: tuple = ()
 
 
 _CONSTANT = _Output(np.zeros(12), np.zeros(12), np.zeros((12, 4)), np.zeros(4), _HOVER_X13,
-                    np.ones((4, 3)))
+                    np.ones((4, 3)), _ZERO3)
 
 
 class NullCore:
@@ -162,6 +163,9 @@ def bare_ring(steps: int = 3000, *, executor: str = "events", timeout_s: float =
     finally:
         stop_all(processes)
         reservation.release()
+    if summary.get("reason") != "duration":  # a node of the ring failed: no rate to report
+        raise RuntimeError(f"bare ring: the sim stopped after {summary['steps']} of {steps} steps "
+                           f"({summary.get('reason')}); the nodes' logs are in {log_dir}")
     return summary["steps"] / summary["wall_time_s"]
 
 
