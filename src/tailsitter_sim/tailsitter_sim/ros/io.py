@@ -319,13 +319,19 @@ def _imu_template() -> tuple[bytes, int]:
 
 def imu_cdr(e: np.ndarray, rates: np.ndarray, specific_force: np.ndarray, t_ns: int) -> bytes:
     """:func:`imu_message` as serialized CDR bytes, ready for ``publish``."""
+    return imu_values_cdr(np.concatenate((e, rates, specific_force)), t_ns)
+
+
+def imu_values_cdr(values: np.ndarray, t_ns: int) -> bytes:
+    """:func:`imu_cdr` of the 10 values ``e0..e3``, the body rates, the specific force (the
+    ``imu`` row's axes)."""
+    e0, e1, e2, e3, p, q, r, ax, ay, az = np.asarray(values, dtype=np.float64).tolist()
     template, at = _imu_template()
     cdr = bytearray(template)
     _STAMP.pack_into(cdr, 4, *divmod(int(t_ns), NS_PER_S))
-    e0, e1, e2, e3 = (float(v) for v in e)
     _QUATERNION_XYZW.pack_into(cdr, at, e1, e2, e3, e0)
-    _VECTOR3.pack_into(cdr, at + 8 * _RATES_AT, *(float(v) for v in rates))
-    _VECTOR3.pack_into(cdr, at + 8 * _FORCE_AT, *(float(v) for v in specific_force))
+    _VECTOR3.pack_into(cdr, at + 8 * _RATES_AT, p, q, r)
+    _VECTOR3.pack_into(cdr, at + 8 * _FORCE_AT, ax, ay, az)
     return bytes(cdr)
 
 
@@ -474,17 +480,12 @@ def array_from_multiarray_cdr(cdr: bytes, axes: Sequence[tuple[str, Sequence[str
 
 # --- any table topic ---------------------------------------------------------------------------
 
-def _imu_value_cdr(row: topics.Topic, value, t_ns: int) -> bytes:
-    v = np.asarray(value, dtype=np.float64)
-    return imu_cdr(v[0:4], v[4:7], v[7:10], t_ns)
-
-
 _ENCODERS: dict[str, Callable[[topics.Topic, object, int], bytes]] = {
     "rosgraph_msgs/msg/Clock": lambda row, value, t_ns: clock_cdr(t_ns),
     "nav_msgs/msg/Odometry": lambda row, value, t_ns: odometry_cdr(value, t_ns),
     "geometry_msgs/msg/Vector3Stamped":
         lambda row, value, t_ns: vector3_stamped_cdr(value, t_ns, row.frame_id),
-    "sensor_msgs/msg/Imu": _imu_value_cdr,
+    "sensor_msgs/msg/Imu": lambda row, value, t_ns: imu_values_cdr(value, t_ns),
     "sensor_msgs/msg/JointState": lambda row, value, t_ns: joint_state_cdr(value, t_ns, row.labels),
     "std_msgs/msg/Float64MultiArray": lambda row, value, t_ns: multiarray_cdr(value, row.axes),
     "std_msgs/msg/String": lambda row, value, t_ns: serialize_message(String(data=str(value))),
