@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import math
+from functools import cached_property
 from pathlib import Path
 from typing import Callable
 
@@ -71,6 +72,13 @@ class FlightRecord:
     @property
     def steps(self) -> int:
         return len(self.signals["t"])
+
+    @cached_property
+    def tracking_errors(self) -> dict[str, np.ndarray]:
+        """:func:`tracking_errors` of this record, computed once: the RMS criteria and
+        tracking_rms all read it, and its attitude errors are a Python loop over the steps
+        (a record is not changed once built)."""
+        return tracking_errors(self)
 
 
 def rms(values: np.ndarray) -> float:
@@ -187,7 +195,7 @@ def _bounce(rec: FlightRecord, c) -> float:
 
 def _rms_of(name: str) -> Callable[[FlightRecord, object], float]:
     def value(rec: FlightRecord, c) -> float:
-        return rms(tracking_errors(rec)[name][rec.t >= rec.t[0] + c.settle_s])
+        return rms(rec.tracking_errors[name][rec.t >= rec.t[0] + c.settle_s])
 
     return value
 
@@ -266,7 +274,7 @@ def compute_metrics(
     }
     if rec.reference is not None:
         keep = tracking_window(rec)
-        metrics["tracking_rms"] = {k: rms(v[keep]) for k, v in tracking_errors(rec).items()}
+        metrics["tracking_rms"] = {k: rms(v[keep]) for k, v in rec.tracking_errors.items()}
     return metrics
 
 
