@@ -7,19 +7,26 @@ the one it uses on macOS and Windows, in which the node's address is 127.0.0.1 a
 server listens there only. With an address it joins that Ray cluster. Either way Ray is shut
 down on the way out, also after an error or Ctrl-C.
 
-A task returns its runs.csv row. A run that raises is an ``error`` row with the exception's
-message; a worker that dies (or is killed) is an ``error`` row too: tasks are not retried, so
-a run that kills its worker does not kill three more. Ray reuses its worker processes, so
-numba's compiled kernels are loaded from their ``cache=True`` files once per worker, not once
-per run (``campaign_bench`` measures the first run of a worker against the others).
+A task flies a chunk of runs one after the other and yields each run's runs.csv row as it
+finishes (a Ray streaming generator: every row reaches the driver at once, not at the end of
+the chunk). Chunks are guided (:func:`chunk_size`): large while many runs are left, one run
+each at the end, so Ray's cost per task is paid once per chunk and no worker waits long for
+the last ones. A run that raises is an ``error`` row with the exception's message. A worker
+that dies (or is killed) is an ``error`` row for the run it was flying, the first of its chunk
+without a row; the chunk's runs it had not started go back to the front of the queue. Tasks
+are not retried, so a run that kills its worker does not kill three more. Ray reuses its worker
+processes, so numba's compiled kernels are loaded from their ``cache=True`` files once per
+worker, not once per run (``campaign_bench`` measures the first run of a worker against the
+others).
 """
 from __future__ import annotations
 
-import itertools
 import logging
+import math
 import os
 import signal
 import socket
+from collections import deque
 from contextlib import contextmanager
 from typing import Callable, Iterator
 
@@ -35,9 +42,13 @@ CONNECT_TIMEOUT_S = 10.0
 OBJECT_STORE_BYTES = 256 * 2**20
 """Local Ray's shared-memory object store: configs and rows are small."""
 QUEUED_PER_CPU = 2
-"""Tasks in flight per CPU: a worker that finishes finds its next run already queued."""
-TASK_NAME = "fly_row"
-"""The task's name; a worker running one shows ``ray::fly_row`` as its process title."""
+"""Chunks in flight per CPU: a worker that finishes one finds its next already queued."""
+CHUNKS_PER_CPU = 4
+"""Guided chunking: a chunk takes 1 / (CHUNKS_PER_CPU x CPUs) of the runs not yet handed out."""
+MAX_CHUNK_RUNS = 32
+"""Runs per chunk at most (a long campaign's first chunks)."""
+TASK_NAME = "fly_rows"
+"""The task's name; a worker running one shows ``ray::fly_rows`` as its process title."""
 
 
 class EngineError(RuntimeError):
@@ -112,6 +123,19 @@ def fly_row(cfg, spec: RunSpec, known_columns: list[str]) -> dict[str, str]:
         return error_row(spec, f"{type(exc).__name__}: {exc}", host)
 
 
+def fly_rows(configs: dict, specs: list[RunSpec], known_columns: list[str]) -> Iterator[dict[str, str]]:
+    """Fly a chunk of runs in this worker in their order, yielding each one's row as it
+    finishes; ``configs`` holds the resolved config of every run of the chunk by digest."""
+    for spec in specs:
+        yield fly_row(configs[spec.config], spec, known_columns)
+
+
+def chunk_size(left: int, cpus: int) -> int:
+    """Runs in the next chunk when ``left`` runs are not yet handed out to ``cpus`` CPUs:
+    ceil(left / (CHUNKS_PER_CPU x cpus)), between 1 and MAX_CHUNK_RUNS."""
+    return max(1, min(MAX_CHUNK_RUNS, math.ceil(left / (CHUNKS_PER_CPU * cpus))))
+
+
 def run_all(runs: list[RunSpec], configs: dict, known_columns: list[str], cpus: int,
             on_row: Callable[[dict[str, str]], None]) -> None:
     """Fly every run on the running Ray, ``on_row`` called with each row as it finishes (in
@@ -120,23 +144,30 @@ def run_all(runs: list[RunSpec], configs: dict, known_columns: list[str], cpus: 
     "Tried to complete task that was not pending")."""
     import ray
 
-    task = ray.remote(fly_row).options(num_cpus=1, max_retries=0, name=TASK_NAME)
+    task = ray.remote(fly_rows).options(num_cpus=1, max_retries=0, name=TASK_NAME)
     known = list(known_columns)
-    queue = iter(runs)
-    pending: dict = {}
+    queue = deque(runs)
+    pending: dict = {}  # chunk's ObjectRefGenerator -> its runs without a row yet, in flying order
 
-    def submit() -> None:  # arguments by value: a config pickles to ~6 kB, inlined in the task
-        for spec in itertools.islice(queue, max(QUEUED_PER_CPU * cpus - len(pending), 0)):
-            pending[task.remote(configs[spec.config], spec, known)] = spec
+    def submit() -> None:  # arguments by value: a config pickles to ~8 kB, inlined in the task
+        while queue and len(pending) < QUEUED_PER_CPU * cpus:
+            chunk = [queue.popleft() for _ in range(chunk_size(len(queue), cpus))]
+            pending[task.remote({s.config: configs[s.config] for s in chunk}, chunk, known)] = deque(chunk)
 
     submit()
     while pending:  # Ctrl-C leaves the runs in flight to ray.shutdown (driver gone: its tasks end)
-        done, _ = ray.wait(list(pending), num_returns=1)
-        for ref in done:
-            spec = pending.pop(ref)
+        ready, _ = ray.wait(list(pending), num_returns=1)
+        for chunk in ready:
+            left = pending[chunk]
             try:
-                row = ray.get(ref)
+                row = ray.get(next(chunk))
+            except StopIteration:  # every run of the chunk has its row
+                del pending[chunk]
+                continue
             except ray.exceptions.RayError as err:  # the worker died, or the task could not run
-                row = error_row(spec, f"{type(err).__name__}: {err}")
+                row = error_row(left[0], f"{type(err).__name__}: {err}")
+                del pending[chunk]
+                queue.extendleft(reversed(list(left)[1:]))  # never started: they fly in a later chunk
+            left.popleft()
             on_row(row)
         submit()
