@@ -1,6 +1,6 @@
 """Campaigns on a real local Ray (one per module, conftest.ray_cpus): loopback only, the same
 rows whatever the worker count, order or resumption, error rows for a run that raises and for
-a worker that dies, Ctrl-C through the CLI."""
+a worker that dies (also in the middle of its chunk of runs), Ctrl-C through the CLI."""
 from __future__ import annotations
 
 import dataclasses
@@ -19,7 +19,8 @@ import yaml
 
 from campaign_harness import SMOKE, ray_processes
 from tailsitter_bringup.campaign.driver import fly, plan, run_campaign, summarise, write_inputs
-from tailsitter_bringup.campaign.engine import TASK_NAME
+from tailsitter_bringup.campaign.engine import (CHUNKS_PER_CPU, MAX_CHUNK_RUNS, QUEUED_PER_CPU, TASK_NAME, chunk_size,
+                                                run_all)
 from tailsitter_bringup.campaign.runset import RunSet
 from tailsitter_bringup.campaign.table import RUNS_FILE, read_rows, specification_rows
 
@@ -104,6 +105,18 @@ def test_a_run_that_raises_is_an_error_row(ray_cpus, tmp_path):
     assert "2 error" in summary
 
 
+def kill_a_flying_worker() -> int | None:
+    """SIGKILL one worker process that is flying a chunk; its pid (None: none was flying)."""
+    for proc in ray_processes():
+        try:
+            if proc.name() == f"ray::{TASK_NAME}":
+                proc.kill()
+                return proc.pid
+        except psutil.NoSuchProcess:
+            pass
+    return None
+
+
 def test_a_worker_that_dies_is_an_error_row(ray_cpus, tmp_path):
     path = campaign_file(tmp_path, "dies", phases=["cruise"], seeds=[0, 1], overrides={"duration_s": 300.0})
     killed: list[int] = []
@@ -170,3 +183,58 @@ def test_cli_ctrl_c_keeps_the_finished_rows_and_resume_completes_the_same_table(
     fly(p, ray_cpus, progress=False)
     summarise(p)
     assert specification_rows(rows_of(out)) == specification_rows(rows_of(reference))
+
+
+def test_a_worker_killed_in_the_middle_of_its_chunk_costs_only_the_run_it_was_flying(ray_cpus, tmp_path):
+    """A worker killed while it flies the second run of its chunk: the rows of the runs that
+    finished are kept, the run in flight is the one error row, the chunk's runs it had not
+    started fly in a later chunk; every other row equals the campaign flown without a kill."""
+    path = campaign_file(tmp_path, "killed", phases=["cruise"], seeds={"start": 0, "count": 40},
+                         overrides={"duration_s": 4.0})
+    reference = tmp_path / "reference"
+    run_campaign(path, reference, cpus=ray_cpus)
+    p = plan(path, tmp_path / "out", resume=False)
+    runs = p.runset.runs
+    first_chunks, left = [], list(runs)
+    for _ in range(QUEUED_PER_CPU * ray_cpus):  # the chunks handed out first, in order
+        n = chunk_size(len(left), ray_cpus)
+        first_chunks.append([spec.run_id for spec in left[:n]])
+        left = left[n:]
+    assert min(map(len, first_chunks)) >= 4, first_chunks  # a kill after one row lands inside a chunk
+
+    rows: list[dict[str, str]] = []
+    killed: list[int] = []
+
+    def on_row(row: dict[str, str]) -> None:
+        rows.append(row)
+        deadline = time.monotonic() + 30
+        while not killed and time.monotonic() < deadline:  # after the first row, while chunks fly
+            pid = kill_a_flying_worker()
+            if pid is not None:
+                killed.append(pid)
+
+    run_all(runs, p.runset.configs, p.columns, ray_cpus, on_row)
+    assert killed
+    ids = [row["run_id"] for row in rows]
+    assert sorted(ids) == sorted(spec.run_id for spec in runs)  # every run has exactly one row
+    errors = [row for row in rows if row["verdict"] == "error"]
+    assert len(errors) == 1 and "Worker" in errors[0]["error"], errors
+    chunk = next((c for c in first_chunks if errors[0]["run_id"] in c), None)
+    assert chunk is not None, "the kill came after the first chunks: the test flew too slowly to check them"
+    assert chunk.index(errors[0]["run_id"]) < len(chunk) - 1  # its chunk had runs not yet started
+    flown = [row for row in rows if row["verdict"] != "error"]
+    expected = {row["run_id"]: row for row in specification_rows(rows_of(reference))}
+    assert specification_rows(flown) == [expected[row["run_id"]] for row in specification_rows(flown)]
+
+
+@pytest.mark.parametrize("runs,cpus", [(200, 1), (200, 2), (32, 2), (5000, 8), (1, 4)])
+def test_guided_chunks_cover_every_run_once_and_end_with_single_runs(runs, cpus):
+    sizes, left = [], runs
+    while left:
+        sizes.append(chunk_size(left, cpus))
+        left -= sizes[-1]
+    assert sum(sizes) == runs and all(1 <= n <= MAX_CHUNK_RUNS for n in sizes)
+    assert sizes == sorted(sizes, reverse=True)  # big first, so the tail is short
+    tail = min(cpus * CHUNKS_PER_CPU - 1, runs)  # the last runs go out one by one
+    assert sizes[-tail:] == [1] * tail
+    assert len(sizes) < runs or runs <= cpus * CHUNKS_PER_CPU  # fewer tasks than runs
