@@ -6,7 +6,7 @@ import pytest
 
 from tailsitter_sim.frames import (
     euler_from_quaternion, quaternion_from_euler, quaternion_multiply, quaternion_tuple_from_euler,
-    rotation_body_to_ned, state12_from_x13, x13_from_state12,
+    rotation_body_to_ned, state12_from_x13, states12_from_x13, x13_from_state12,
 )
 
 
@@ -39,6 +39,19 @@ def test_state12_round_trip():
     x13 = x13_from_state12(y12)
     np.testing.assert_allclose(x13[6:10], quaternion_from_euler(0.4, -0.5, 1.0))
     np.testing.assert_allclose(state12_from_x13(x13), y12, atol=1e-12)
+
+
+def test_states12_of_a_record_equal_state12_row_by_row_bit_for_bit():
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(400, 13))
+    x[:, 6:10] /= np.linalg.norm(x[:, 6:10], axis=1, keepdims=True)
+    x[:4, 6:10] = [[math.sqrt(0.5), 0.0, math.sqrt(0.5), 0.0], [math.sqrt(0.5), 0.0, -math.sqrt(0.5), 0.0],
+                   [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]]  # pitch +-90 deg, level, yaw 180 deg
+    rows = np.array([state12_from_x13(row) for row in x])
+    assert np.array_equal(states12_from_x13(x), rows)
+    assert states12_from_x13(np.zeros((0, 13))).shape == (0, 12)
+    with pytest.raises(ValueError, match="x13 rows"):
+        states12_from_x13(np.zeros((3, 12)))
 
 
 def test_bad_vector_lengths_name_the_input():

@@ -133,3 +133,21 @@ def _state12(x):
     y[6:9] = x[10:13]
     y[9], y[10], y[11] = _euler(x[6], x[7], x[8], x[9])
     return y
+
+
+def states12_from_x13(x13s) -> np.ndarray:
+    """(N, 12) ``state12_from_x13`` of every row of an (N, 13) array (a whole record), in
+    one compiled loop over the same kernel: the same numbers as row by row."""
+    x = np.ascontiguousarray(x13s, dtype=float)
+    if x.ndim != 2 or x.shape[1] != 13:
+        raise ValueError(f"x13 rows must be an (N, 13) array ({_X13_LABEL}), got shape {x.shape}")
+    return _states12(x)
+
+
+@exact_jit
+def _states12(x):
+    """``states12_from_x13`` of a validated (N, 13) array, compiled."""
+    y = np.empty((x.shape[0], 12))
+    for k in range(x.shape[0]):
+        y[k] = _state12(x[k])
+    return y

@@ -20,7 +20,7 @@ from typing import Callable
 
 import numpy as np
 from tailsitter_awpid.attitude import attitude_error
-from tailsitter_sim.frames import STATE_NAMES, rotation_body_to_ned, state12_from_x13
+from tailsitter_sim.frames import STATE_NAMES, rotation_body_to_ned, states12_from_x13
 from tailsitter_wnn_id.evaluation import PAPER_TABLE7, rms_after_warmup  # the one copy of Table 7
 
 from .config import CriteriaConfig
@@ -236,7 +236,7 @@ def tracking_window(rec: FlightRecord) -> np.ndarray:
 def identification_rms(rec: FlightRecord, warmup_s: float) -> dict[str, dict[str, float]]:
     """Per identifier, RMS of y - y_hat per state after ``warmup_s`` (paper state names; angle
     errors wrapped), tailsitter_wnn_id.evaluation's; NaN where no sample is left after it."""
-    y = np.array([state12_from_x13(x) for x in rec.x_meas])
+    y = states12_from_x13(rec.x_meas)
     t = rec.t - rec.t[0]
     if not np.any(t >= warmup_s):
         return {name: dict.fromkeys(STATE_NAMES, float("nan")) for name in rec.estimates}
