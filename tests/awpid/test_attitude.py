@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 from tailsitter_sim.frames import euler_from_quaternion, quaternion_from_euler, rotation_body_to_ned
 
-from tailsitter_awpid.attitude import attitude_error, multiply, rotate, rotate_inverse, tilt_from_up, yaw_of
+from tailsitter_awpid.attitude import (attitude_error, attitude_errors, multiply, rotate, rotate_inverse, tilt_from_up,
+                                      yaw_of)
 from tailsitter_awpid.config import HoverOuterLoop
 from tailsitter_awpid.guidance import hover_attitude, hover_demand, upright
 from tailsitter_awpid.wind import WindEstimate
@@ -34,6 +35,17 @@ def test_fast_path_agrees_with_frames():
         np.testing.assert_allclose(reached * np.sign(reached @ e_ref), e_ref, atol=1e-10)  # ... gives e_ref
         if abs(euler_from_quaternion(e)[1]) < 1.2:
             assert yaw_of(e) == pytest.approx(euler_from_quaternion(e)[2], abs=1e-12)
+
+
+def test_compiled_errors_of_a_record_equal_the_fast_path_bit_for_bit():
+    e = np.array([random_quaternion() for _ in range(300)])
+    e_ref = np.array([random_quaternion() for _ in range(300)])
+    e_ref[:3] = e[:3]  # no error: the s < 1e-12 branch
+    e_ref[3:6] = -e[3:6]  # the same attitude, the other sign
+    expected = np.array([attitude_error(tuple(a), tuple(b)) for a, b in zip(e, e_ref)])
+    assert np.array_equal(attitude_errors(e, e_ref), expected)
+    with pytest.raises(ValueError, match="attitude_errors"):
+        attitude_errors(e[:, :3], e_ref[:, :3])
 
 
 def test_small_errors_equal_euler_errors_in_level_flight():

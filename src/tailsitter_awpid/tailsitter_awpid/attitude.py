@@ -11,8 +11,11 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+from numba.extending import register_jitable
 from tailsitter_sim.frames import quaternion_multiply as multiply
 from tailsitter_sim.frames import quaternion_tuple_from_euler as from_euler
+from tailsitter_sim.jit import exact_jit
 
 Quat = tuple[float, float, float, float]
 Vec3 = tuple[float, float, float]
@@ -36,6 +39,7 @@ def rotate_inverse(e: Quat, v: Vec3) -> Vec3:
     return rotate((e[0], -e[1], -e[2], -e[3]), v)
 
 
+@register_jitable
 def attitude_error(e: Quat, e_ref: Quat) -> Vec3:
     """Body-axis rotation vector (rad) that takes the actual attitude ``e`` onto ``e_ref``.
 
@@ -49,6 +53,23 @@ def attitude_error(e: Quat, e_ref: Quat) -> Vec3:
     s = math.sqrt(x * x + y * y + z * z)
     k = 2.0 if s < 1e-12 else 2.0 * math.atan2(s, w) / s
     return (k * x, k * y, k * z)
+
+
+def attitude_errors(e: np.ndarray, e_ref: np.ndarray) -> np.ndarray:
+    """(N, 3) ``attitude_error`` of each row of two (N, 4) quaternion arrays (a whole record):
+    the same function compiled in one loop (``register_jitable``), the same numbers."""
+    e, e_ref = (np.ascontiguousarray(q, dtype=float) for q in (e, e_ref))
+    if e.ndim != 2 or e.shape[1] != 4 or e_ref.shape != e.shape:
+        raise ValueError(f"attitude_errors: expected two (N, 4) quaternion arrays, got {e.shape} and {e_ref.shape}")
+    return _attitude_errors(e, e_ref)
+
+
+@exact_jit
+def _attitude_errors(e, e_ref):
+    out = np.empty((e.shape[0], 3))
+    for k in range(e.shape[0]):
+        out[k] = attitude_error(e[k], e_ref[k])
+    return out
 
 
 def tilt_from_up(b: Vec3) -> Quat:

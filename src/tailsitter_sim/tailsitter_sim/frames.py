@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba.extending import register_jitable
 
 from .jit import exact_jit
 
@@ -98,11 +99,13 @@ def rotation_body_to_ned(e) -> np.ndarray:
     ])
 
 
+@register_jitable
 def quaternion_multiply(a, b) -> tuple[float, float, float, float]:
     """Hamilton product a * b of scalar-first quaternions (rotation b first, then a), as a tuple.
 
     Plain float arithmetic on the four elements of each (tuples or arrays): the controller's
-    scalar fast path (``tailsitter_awpid.attitude.multiply``) is this function.
+    scalar fast path (``tailsitter_awpid.attitude.multiply``) is this function. Also callable
+    from compiled code (``register_jitable``: Python callers get the function unchanged).
     """
     a0, a1, a2, a3 = a
     b0, b1, b2, b3 = b

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
-from tailsitter_awpid.attitude import attitude_error
+from tailsitter_awpid.attitude import attitude_errors as quaternion_errors
 from tailsitter_sim.frames import STATE_NAMES, rotation_body_to_ned, states12_from_x13
 from tailsitter_wnn_id.evaluation import PAPER_TABLE7, rms_after_warmup  # the one copy of Table 7
 
@@ -95,7 +95,7 @@ def tilt_from_vertical_deg(x13: np.ndarray) -> np.ndarray:
 
 def attitude_errors(x_true: np.ndarray, reference: np.ndarray) -> np.ndarray:
     """(N, 3) body-axis quaternion errors (rad) of the true attitude against the reference."""
-    return np.array([attitude_error(x[6:10], r[6:10]) for x, r in zip(x_true, reference)])
+    return quaternion_errors(x_true[:, 6:10], reference[:, 6:10])
 
 
 TRACKED = (*STATE_NAMES, "Va", "h")
