@@ -9,14 +9,20 @@ on a local Ray with 1 worker and again with 2, and prints::
     scaling: R
     overhead: P1 % (1 worker), P2 % (2 workers)
 
-A campaign's wall time runs from its first task submitted to its last row written (Ray's
-start-up is printed apart). Overhead is that wall time against the runs' own wall times
-(runs.csv ``wall_time_s``) shared over the workers: wall / (sum / workers) - 1. It also prints
-the first run of each worker against the median run (the numba kernels load from their cache
-files once per worker) and the workers' numba cache hits and compilations, and checks that both
-worker counts wrote the same rows, and the CPU time the driver and Ray's own processes used
-against the workers' (less sensitive to other load than the wall times, and what two cores must
-also find room for). Timings depend on the machine's load: quote them with it.
+A campaign's wall time runs from its first chunk of runs handed to Ray to its last row
+written (Ray's start-up is printed apart; the workers' start, which imports the flight code
+before their first run, is inside it). A run's own wall time is runs.csv ``wall_time_s``: the
+in-process runner's timer, which covers building the flight from its resolved configuration
+(plant, controller, identifiers, recorder) and flying it to the end, in the worker; not
+computing its metrics, making its row, Ray's dispatch or writing the row. Overhead is the
+campaign's wall time against the runs' own wall times shared over the workers:
+wall / (sum / workers) - 1. Where it goes: the first row's delay past its own flight (the
+worker's start and that run's metrics), and the rest per run. It also prints the first run of
+each worker against the median run (the numba kernels load from their cache files once per
+worker) and the workers' numba cache hits and compilations, checks that both worker counts
+wrote the same rows, and prints the CPU time the driver and Ray's own processes used against
+the workers' (less sensitive to other load than the wall times, and what two cores must also
+find room for). Timings depend on the machine's load: quote them with it.
 """
 from __future__ import annotations
 
@@ -37,7 +43,7 @@ from .campaign.table import RUNS_FILE, read_rows, specification_rows
 
 RUNS = 200
 JIT_MODULES = ("tailsitter_sim.dynamics", "tailsitter_sim.stepping", "tailsitter_sim.frames",
-               "tailsitter_awpid.pid", "tailsitter_wnn_id.wnn_kernels")
+               "tailsitter_awpid.pid", "tailsitter_awpid.attitude", "tailsitter_wnn_id.wnn_kernels")
 """Modules whose numba-compiled functions (cache=True) the flights call."""
 
 
@@ -83,8 +89,10 @@ def fly_once(campaign_file: Path, out: Path, workers: int) -> dict:
         ray_start = time.perf_counter() - start
         p = plan(campaign_file, out, resume=False)
         write_inputs(p)
+        written: list[tuple[float, float]] = []  # (s since begin, the run's own wall time s) per row
         before, begin = cpu_seconds(), time.perf_counter()
-        fly(p, cpus, progress=False)
+        fly(p, cpus, progress=False,
+            observe=lambda row: written.append((time.perf_counter() - begin, float(row["wall_time_s"]))))
         wall, after = time.perf_counter() - begin, cpu_seconds()
         report = ray.remote(numba_cache_report).options(num_cpus=1)
         by_pid = {pid: (hits, misses) for pid, hits, misses in ray.get([report.remote() for _ in range(4 * cpus)])}
@@ -93,6 +101,7 @@ def fly_once(campaign_file: Path, out: Path, workers: int) -> dict:
     worker_cpu = sum(t for name, t in used.values() if name.startswith("ray::"))
     walls = sorted(float(row["wall_time_s"]) for row in rows)
     return {"workers": workers, "ray_start_s": ray_start, "wall_s": wall, "runs": len(rows),
+            "first_row_s": written[0][0], "first_row_own_s": written[0][1],
             "sum_run_wall_s": sum(walls), "slowest": walls[-workers:], "median_run_s": statistics.median(walls),
             "numba": by_pid, "rows": rows, "worker_cpu_s": worker_cpu,
             "other_cpu_s": sum(t for name, t in used.values() if not name.startswith("ray::"))}
@@ -119,6 +128,13 @@ def main(argv: list[str] | None = None) -> int:
     same = specification_rows(results[1]["rows"]) == specification_rows(results[2]["rows"])
     rate = {w: r["runs"] / r["wall_s"] for w, r in results.items()}
     overhead = {w: 100.0 * (r["wall_s"] / (r["sum_run_wall_s"] / w) - 1.0) for w, r in results.items()}
+    for w, r in results.items():
+        start = r["first_row_s"] - r["first_row_own_s"]
+        per_run = (r["wall_s"] - start - r["sum_run_wall_s"] / w) / (r["runs"] / w)
+        print(f"{w} worker(s), where the overhead goes: the first row was written {r['first_row_s']:.2f} s after the "
+              f"first chunk was handed out, {start:.2f} s past its own flight (the worker's start, importing the "
+              f"flight code, and that run's metrics: {100 * start / (r['sum_run_wall_s'] / w):.1f} points); "
+              f"after it {per_run * 1e3:.1f} ms a run besides the flight (metrics, row, dispatch, tail)")
     print(f"rows identical with 1 and 2 workers: {'yes' if same else 'NO'}")
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print(f"campaign 1 worker: {rate[1]:.1f} runs/s")

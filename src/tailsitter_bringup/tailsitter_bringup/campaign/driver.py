@@ -14,6 +14,7 @@ from __future__ import annotations
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 from tqdm import tqdm
 
@@ -86,9 +87,11 @@ def write_inputs(p: Plan) -> None:
         (configs / f"{key}.yaml").write_text(cfg.resolved_yaml())
 
 
-def fly(p: Plan, cpus: int, progress: bool = True) -> None:
+def fly(p: Plan, cpus: int, progress: bool = True,
+        observe: Callable[[dict[str, str]], None] | None = None) -> None:
     """Fly the runs not yet in runs.csv on the running Ray, appending each row as it
-    finishes; a progress bar (done/total, failures so far, ETA) on stderr. Ctrl-C
+    finishes; a progress bar (done/total, failures so far, ETA) on stderr. ``observe`` is
+    called with each row once it is written (campaign_bench times the rows with it). Ctrl-C
     (KeyboardInterrupt) propagates after the rows finished so far are written."""
     failures = sum(verdict != "success" for verdict in p.done.values())
     with RunsTable(p.out_dir / RUNS_FILE, p.columns) as table, \
@@ -103,6 +106,8 @@ def fly(p: Plan, cpus: int, progress: bool = True) -> None:
             failures += row["verdict"] != "success"
             bar.set_postfix_str(f"failures {failures}", refresh=False)
             bar.update(1)
+            if observe is not None:
+                observe(row)
 
         engine.run_all(p.todo, p.runset.configs, p.columns, cpus, on_row)
 
