@@ -149,7 +149,7 @@ def run_all(runs: list[RunSpec], configs: dict, known_columns: list[str], cpus: 
     queue = deque(runs)
     pending: dict = {}  # chunk's ObjectRefGenerator -> its runs without a row yet, in flying order
 
-    def submit() -> None:  # arguments by value: a config pickles to ~8 kB, inlined in the task
+    def submit() -> None:  # the chunk's configs by value (~8 kB each; Ray inlines up to 100 kB a task)
         while queue and len(pending) < QUEUED_PER_CPU * cpus:
             chunk = [queue.popleft() for _ in range(chunk_size(len(queue), cpus))]
             pending[task.remote({s.config: configs[s.config] for s in chunk}, chunk, known)] = deque(chunk)
@@ -165,9 +165,11 @@ def run_all(runs: list[RunSpec], configs: dict, known_columns: list[str], cpus: 
                 del pending[chunk]
                 continue
             except ray.exceptions.RayError as err:  # the worker died, or the task could not run
-                row = error_row(left[0], f"{type(err).__name__}: {err}")
                 del pending[chunk]
-                queue.extendleft(reversed(list(left)[1:]))  # never started: they fly in a later chunk
+                flying, *unstarted = left
+                queue.extendleft(reversed(unstarted))  # they fly in a later chunk
+                on_row(error_row(flying, f"{type(err).__name__}: {err}"))
+                continue
             left.popleft()
             on_row(row)
         submit()
