@@ -1,4 +1,4 @@
-"""The engine: Ray, one task per run, each calling the in-process runner.
+"""The engine: Ray, one task per chunk of runs, each run calling the in-process runner.
 
 Without an address, :func:`ray_cluster` starts a local Ray on this machine with ``workers``
 CPUs and keeps all its traffic on loopback: ``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0`` in the
