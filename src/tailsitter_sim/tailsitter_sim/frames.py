@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba.extending import register_jitable
 
 from .jit import exact_jit
 
@@ -98,11 +99,13 @@ def rotation_body_to_ned(e) -> np.ndarray:
     ])
 
 
+@register_jitable
 def quaternion_multiply(a, b) -> tuple[float, float, float, float]:
     """Hamilton product a * b of scalar-first quaternions (rotation b first, then a), as a tuple.
 
     Plain float arithmetic on the four elements of each (tuples or arrays): the controller's
-    scalar fast path (``tailsitter_awpid.attitude.multiply``) is this function.
+    scalar fast path (``tailsitter_awpid.attitude.multiply``) is this function. Also callable
+    from compiled code (``register_jitable``: Python callers get the function unchanged).
     """
     a0, a1, a2, a3 = a
     b0, b1, b2, b3 = b
@@ -132,4 +135,22 @@ def _state12(x):
     y[0:6] = x[0:6]
     y[6:9] = x[10:13]
     y[9], y[10], y[11] = _euler(x[6], x[7], x[8], x[9])
+    return y
+
+
+def states12_from_x13(x13s) -> np.ndarray:
+    """(N, 12) ``state12_from_x13`` of every row of an (N, 13) array (a whole record), in
+    one compiled loop over the same kernel: the same numbers as row by row."""
+    x = np.ascontiguousarray(x13s, dtype=float)
+    if x.ndim != 2 or x.shape[1] != 13:
+        raise ValueError(f"x13 rows must be an (N, 13) array ({_X13_LABEL}), got shape {x.shape}")
+    return _states12(x)
+
+
+@exact_jit
+def _states12(x):
+    """``states12_from_x13`` of a validated (N, 13) array, compiled."""
+    y = np.empty((x.shape[0], 12))
+    for k in range(x.shape[0]):
+        y[k] = _state12(x[k])
     return y

@@ -14,12 +14,13 @@ from __future__ import annotations
 
 import json
 import math
+from functools import cached_property
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
-from tailsitter_awpid.attitude import attitude_error
-from tailsitter_sim.frames import STATE_NAMES, rotation_body_to_ned, state12_from_x13
+from tailsitter_awpid.attitude import attitude_errors as quaternion_errors
+from tailsitter_sim.frames import STATE_NAMES, rotation_body_to_ned, states12_from_x13
 from tailsitter_wnn_id.evaluation import PAPER_TABLE7, rms_after_warmup  # the one copy of Table 7
 
 from .config import CriteriaConfig
@@ -72,6 +73,13 @@ class FlightRecord:
     def steps(self) -> int:
         return len(self.signals["t"])
 
+    @cached_property
+    def tracking_errors(self) -> dict[str, np.ndarray]:
+        """:func:`tracking_errors` of this record, computed once: the RMS criteria and
+        tracking_rms all read it, and its attitude errors are a Python loop over the steps
+        (a record is not changed once built)."""
+        return tracking_errors(self)
+
 
 def rms(values: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(values)))) if len(values) else float("nan")
@@ -87,7 +95,7 @@ def tilt_from_vertical_deg(x13: np.ndarray) -> np.ndarray:
 
 def attitude_errors(x_true: np.ndarray, reference: np.ndarray) -> np.ndarray:
     """(N, 3) body-axis quaternion errors (rad) of the true attitude against the reference."""
-    return np.array([attitude_error(x[6:10], r[6:10]) for x, r in zip(x_true, reference)])
+    return quaternion_errors(x_true[:, 6:10], reference[:, 6:10])
 
 
 TRACKED = (*STATE_NAMES, "Va", "h")
@@ -187,7 +195,7 @@ def _bounce(rec: FlightRecord, c) -> float:
 
 def _rms_of(name: str) -> Callable[[FlightRecord, object], float]:
     def value(rec: FlightRecord, c) -> float:
-        return rms(tracking_errors(rec)[name][rec.t >= rec.t[0] + c.settle_s])
+        return rms(rec.tracking_errors[name][rec.t >= rec.t[0] + c.settle_s])
 
     return value
 
@@ -228,7 +236,7 @@ def tracking_window(rec: FlightRecord) -> np.ndarray:
 def identification_rms(rec: FlightRecord, warmup_s: float) -> dict[str, dict[str, float]]:
     """Per identifier, RMS of y - y_hat per state after ``warmup_s`` (paper state names; angle
     errors wrapped), tailsitter_wnn_id.evaluation's; NaN where no sample is left after it."""
-    y = np.array([state12_from_x13(x) for x in rec.x_meas])
+    y = states12_from_x13(rec.x_meas)
     t = rec.t - rec.t[0]
     if not np.any(t >= warmup_s):
         return {name: dict.fromkeys(STATE_NAMES, float("nan")) for name in rec.estimates}
@@ -266,7 +274,7 @@ def compute_metrics(
     }
     if rec.reference is not None:
         keep = tracking_window(rec)
-        metrics["tracking_rms"] = {k: rms(v[keep]) for k, v in tracking_errors(rec).items()}
+        metrics["tracking_rms"] = {k: rms(v[keep]) for k, v in rec.tracking_errors.items()}
     return metrics
 
 
