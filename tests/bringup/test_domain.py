@@ -3,7 +3,7 @@ nodes' environment (localhost-only traffic with the project's profile or the use
 import pytest
 
 from tailsitter_bringup.graph.domain import (FASTDDS_PROFILE, graph_environment, reserve_domain,
-                                              runs_project_profile)
+                                              runs_project_profile, transport_environment)
 
 RANGE = dict(first=225, last=226)  # outside bringup's 1..100 and the test runs' 120..219
 
@@ -44,3 +44,10 @@ def test_graph_environment_keeps_a_users_profile_on_localhost(tmp_path):
     assert env["FASTDDS_DEFAULT_PROFILES_FILE"] == mine
     assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
     assert not runs_project_profile(env)
+
+
+def test_transport_environment_keeps_the_domain_and_runs_the_project_profile():
+    env = transport_environment({"ROS_DOMAIN_ID": "42", "ROS_STATIC_PEERS": "192.0.2.9",
+                                 "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"})
+    assert env["ROS_DOMAIN_ID"] == "42" and "ROS_STATIC_PEERS" not in env
+    assert runs_project_profile(env)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import math
+import os
 import signal
 import sys
 import threading
@@ -30,6 +31,7 @@ from pathlib import Path
 from rosbags.interfaces import Connection, Qos, QosTime
 
 from tailsitter_bringup.analysis.bagread import NS_PER_S, BagError, iter_raw, open_bag
+from tailsitter_bringup.graph.domain import transport_environment
 from tailsitter_sim.ros.topics import CLOCK
 
 #: KEEP_LAST depth used when the bag records depth 0 or an unknown history (rosbag2 does so).
@@ -301,4 +303,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
+    # a participant like bringup's nodes (localhost only, the project's Fast DDS profile), so a
+    # newcomer such as `ros2 topic echo` finds it on its first try (docs/report.md)
+    os.environ.pop("ROS_STATIC_PEERS", None)
+    os.environ.update(transport_environment())
     sys.exit(main())

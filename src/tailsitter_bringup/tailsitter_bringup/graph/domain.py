@@ -74,8 +74,10 @@ def runs_project_profile(env: dict[str, str]) -> bool:
             and env.get("ROS_AUTOMATIC_DISCOVERY_RANGE") == "SYSTEM_DEFAULT")
 
 
-def graph_environment(domain_id: int, base: dict[str, str] | None = None) -> dict[str, str]:
-    """Environment for the node processes: the domain and localhost-only traffic.
+def transport_environment(base: dict[str, str] | None = None) -> dict[str, str]:
+    """``base`` (default: this process's environment) with localhost-only traffic, the
+    domain left as it is: what every participant the project starts runs with (the graph's
+    nodes through :func:`graph_environment`, ``analysis.replay``).
 
     With the project's Fast DDS profile (the default), ROS_AUTOMATIC_DISCOVERY_RANGE is
     SYSTEM_DEFAULT, so rmw_fastrtps applies the profile as it is (the profile itself keeps
@@ -88,7 +90,13 @@ def graph_environment(domain_id: int, base: dict[str, str] | None = None) -> dic
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SYSTEM_DEFAULT"
     if not runs_project_profile(env):
         env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    env["ROS_DOMAIN_ID"] = str(domain_id)
     env.pop("ROS_STATIC_PEERS", None)
+    return env
+
+
+def graph_environment(domain_id: int, base: dict[str, str] | None = None) -> dict[str, str]:
+    """Environment for the node processes: :func:`transport_environment` on ``domain_id``."""
+    env = transport_environment(base)
+    env["ROS_DOMAIN_ID"] = str(domain_id)
     env["PYTHONUNBUFFERED"] = "1"
     return env
