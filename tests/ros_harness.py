@@ -99,3 +99,28 @@ def call_service(node, service_type, name: str, request, timeout_s: float = 10.0
         return future.result()
     finally:
         node.destroy_client(client)
+
+
+def udp_addresses(pid: int) -> list[str]:
+    """Local IPv4 addresses of the UDP sockets process ``pid`` holds (/proc/net/udp)."""
+    inodes = set()
+    for fd in os.listdir(f"/proc/{pid}/fd"):
+        try:
+            target = os.readlink(f"/proc/{pid}/fd/{fd}")
+        except FileNotFoundError:  # closed meanwhile (a process still starting up)
+            continue
+        if target.startswith("socket:["):
+            inodes.add(target[len("socket:["):-1])
+    addresses = []
+    for line in Path("/proc/net/udp").read_text().splitlines()[1:]:
+        fields = line.split()
+        if fields[9] in inodes:
+            address = bytes.fromhex(fields[1].split(":")[0])[::-1]  # little-endian hex
+            addresses.append(".".join(str(b) for b in address))
+    return addresses
+
+
+def shared_memory_maps(pid: int) -> list[str]:
+    """The lines of process ``pid``'s memory map that are Fast DDS shared memory."""
+    return [line for line in Path(f"/proc/{pid}/maps").read_text().splitlines()
+            if "/dev/shm/fastdds" in line or "/dev/shm/sem.fastdds" in line]

@@ -185,3 +185,23 @@ def test_a_bag_without_messages_is_rejected_saying_so(tmp_path):
         writer.add_connection("/events", "std_msgs/msg/String", typestore=get_typestore(Stores.ROS2_KILTED))
     with pytest.raises(BagError, match="--start 0 selects no message.*the recording holds no message"):
         replay(ReplayOptions(run_dir=tmp_path / "empty"))
+
+
+def test_the_player_takes_the_graphs_transport(short_bag):
+    """Started as ``python -m`` in the test run's plain environment (LOCALHOST, no profile), the
+    player runs like bringup's nodes: UDP on 127.0.0.1 only, no shared memory. On plain settings
+    a first `ros2 topic echo` missed it in 4 of 10 replays (docs/report.md)."""
+    from ros_harness import shared_memory_maps, udp_addresses, wait_until
+
+    bag, _ = short_bag
+    proc = subprocess.Popen([sys.executable, "-m", "tailsitter_bringup.analysis.replay", str(bag),
+                             "--loop"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        wait_until(lambda: proc.poll() is None and udp_addresses(proc.pid), 30, "the player's sockets")
+        time.sleep(0.5)  # its participant has made every socket and mapping by now
+        addresses, mapped = udp_addresses(proc.pid), shared_memory_maps(proc.pid)
+    finally:
+        proc.kill()
+        proc.wait(timeout=10)
+    assert set(addresses) == {"127.0.0.1"}
+    assert mapped == []

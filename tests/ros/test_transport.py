@@ -8,7 +8,7 @@ import signal
 from pathlib import Path
 
 import pytest
-from ros_harness import DOMAIN_ID, wait_until
+from ros_harness import DOMAIN_ID, shared_memory_maps, udp_addresses, wait_until
 
 from tailsitter_bringup.graph.domain import graph_environment
 from tailsitter_bringup.graph.processes import NodeProcess, stop_all
@@ -61,20 +61,6 @@ def test_stop_all_removes_the_segments_of_a_sigkilled_node(tmp_path):
 
 
 
-def _udp_addresses(pid: int) -> list[str]:
-    """Local IPv4 addresses of the UDP sockets process ``pid`` holds (/proc/net/udp)."""
-    inodes = {os.readlink(f"/proc/{pid}/fd/{fd}")[len("socket:["):-1]
-              for fd in os.listdir(f"/proc/{pid}/fd")
-              if os.readlink(f"/proc/{pid}/fd/{fd}").startswith("socket:[")}
-    addresses = []
-    for line in Path("/proc/net/udp").read_text().splitlines()[1:]:
-        fields = line.split()
-        if fields[9] in inodes:
-            address = bytes.fromhex(fields[1].split(":")[0])[::-1]  # little-endian hex
-            addresses.append(".".join(str(b) for b in address))
-    return addresses
-
-
 def test_the_project_profile_binds_loopback_only_and_maps_no_shared_memory(tmp_path, observer):
     node = NodeProcess("sim", "tailsitter_bringup.graph.graph_bench",
                        ["-p", "graph_nodes:=[sim,wnn_id]", "-p", "use_sim_time:=true"],
@@ -82,9 +68,8 @@ def test_the_project_profile_binds_loopback_only_and_maps_no_shared_memory(tmp_p
     try:
         assert not node.shared_memory
         wait_until(lambda: "sim" in observer.get_node_names(), 30, "the node on the domain")
-        addresses = _udp_addresses(node.pid)
-        mapped = [line for line in Path(f"/proc/{node.pid}/maps").read_text().splitlines()
-                  if "/dev/shm/fastdds" in line or "/dev/shm/sem.fastdds" in line]
+        addresses = udp_addresses(node.pid)
+        mapped = shared_memory_maps(node.pid)
     finally:
         stop_all([node])
     assert addresses and set(addresses) == {"127.0.0.1"}
