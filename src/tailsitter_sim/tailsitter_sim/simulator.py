@@ -187,6 +187,11 @@ class Simulator:
         """The state with this step's sensor noise (the true state when noise is off)."""
         return self._measured.copy()
 
+    @property
+    def air_ned(self) -> np.ndarray:
+        """(3,) velocity of the air (m/s, NED) at this step: steady wind plus this step's gust."""
+        return self._air_ned.copy()
+
     def air_data(self) -> np.ndarray:
         """True [Va alpha beta] (m/s, rad, rad) relative to the air: steady wind plus this step's gust."""
         return stepping.true_air_data(self.x13, self._air_ned)

@@ -62,6 +62,9 @@ class InitialState(StrictModel):
     phi: float
     theta: float
     psi: float
+    velocity_relative_to: Literal["ground", "air"] = Field(
+        "ground", description="u v w over the ground (the plant's state), or relative to the air at t = 0: "
+        "the air's velocity then (steady wind plus the first gust sample) is added (flight.initial_x13)")
     notes: str = Field("", description="how the table's values were read")
 
     def y12(self) -> np.ndarray:

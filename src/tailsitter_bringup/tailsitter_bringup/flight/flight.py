@@ -25,7 +25,7 @@ from typing import Callable
 import numpy as np
 from tailsitter_awpid.command import make_command_source
 from tailsitter_sim import Simulator, trim_hover, trim_level
-from tailsitter_sim.frames import state12_from_x13
+from tailsitter_sim.frames import rotation_body_to_ned, state12_from_x13
 from tailsitter_sim.ros.topics import CONTROLLER_ORIGIN, IDENTIFIER_ORIGIN
 from tailsitter_wnn_id.factory import IdentifierBank
 from tailsitter_wnn_id.identifier import IdentifierOutput
@@ -45,6 +45,20 @@ def initial_command(cfg: PhaseConfig, sim: Simulator) -> np.ndarray:
         s = cfg.initial_state
         return trim_level(sim.nominal_plant, math.sqrt(s.u**2 + s.v**2 + s.w**2), s.pd).delta
     return cfg.initial_command.array()
+
+
+def initial_x13(cfg: PhaseConfig, sim: Simulator) -> np.ndarray:
+    """The phase's x13 at t = 0 on ``sim`` (built from the phase's sim section and the run's seed).
+
+    With ``initial_state.velocity_relative_to: air`` the body velocity u v w is the velocity
+    relative to the air, so the air's own velocity at t = 0 (``sim.air_ned``: steady wind plus
+    the turbulence's first sample) is added in body axes: a vehicle that has been cruising at
+    its airspeed, not one thrown into the gust at its speed over the ground."""
+    s = cfg.initial_state
+    x13 = s.x13()
+    if s.velocity_relative_to == "air":
+        x13[3:6] += rotation_body_to_ned(x13[6:10]).T @ sim.air_ned
+    return x13
 
 
 @dataclass
@@ -104,7 +118,7 @@ class Flight:
         self.cfg, self.seed = cfg, int(seed)
         self.sim = Simulator(cfg.vehicle, cfg.sim, seed)
         self.u_prev = initial_command(cfg, self.sim)  # u(-1)
-        self.sim.reset(cfg.initial_state.x13(), self.u_prev)
+        self.sim.reset(initial_x13(cfg, self.sim), self.u_prev)
         self.identifiers = IdentifierBank(cfg.identifiers.run, seed)
         self.drive = cfg.identifiers.drive
         self.source = (load_command_source(cfg.command_source)(cfg, self.u_prev) if cfg.command_source

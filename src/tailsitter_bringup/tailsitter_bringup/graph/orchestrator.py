@@ -40,7 +40,7 @@ from ..flight.config import PhaseConfig
 from .domain import graph_environment, reserve_domain
 from ..flight.metrics import FlightRecord, compute_metrics, write_metrics
 from .processes import SIGINT_TIMEOUT_S, NodeProcess, stop_all
-from ..flight.flight import initial_command
+from ..flight.flight import initial_command, initial_x13
 
 MODULES = {
     topics.RECORDER: "tailsitter_bringup.graph.recorder",
@@ -122,7 +122,7 @@ def node_parameters(cfg: PhaseConfig, *, seed: int, realtime: bool, out_dir: Pat
     common = {"use_sim_time": True, "graph_nodes": list(topics.GRAPH_NODES), "seed": seed,
               "initial_command": [float(v) for v in u0], "realtime": realtime}
     sim = {**common, "vehicle": vehicle, **flatten(cfg.sim, "sim"),
-           "initial_x13": [float(v) for v in cfg.initial_state.x13()],
+           "initial_x13": [float(v) for v in initial_x13(cfg, Simulator(cfg.vehicle, cfg.sim, seed))],
            "steps": int(round(cfg.duration_s * cfg.sim.rate_hz)),
            "lockstep_timeout_s": lockstep_timeout_s, "realtime_priority": realtime_priority}
     wnn = {**common, "rate_hz": cfg.sim.rate_hz, **flatten(cfg.identifiers, "identifiers"),

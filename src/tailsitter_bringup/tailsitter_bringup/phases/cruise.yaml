@@ -19,6 +19,7 @@ initial_state:           # Table 3
   phi: 0.0
   theta: 0.0
   psi: 0.0
+  velocity_relative_to: air   # u = 7.2 m/s is the airspeed: the vehicle has been cruising in the air mass
   notes: >-
     Table 3 with Pd = 10 read as 10 m altitude (pd = -10 in NED). w = 0 and theta = 0 as
     printed, i.e. alpha = 0 instead of the text's 1.386 deg trim: the run starts slightly off
@@ -97,6 +98,7 @@ criteria:
 deviations:
   - "Table 3 Pd = 10 is read as 10 m altitude (pd = -10 m NED), as the text says."
   - "Table 3 w = 0, theta = 0 kept as printed (alpha = 0, not the text's 1.386 deg trim)."
+  - "Table 3 u = 7.2 m/s is read as the airspeed at t = 0 (velocity_relative_to: air): in turbulence the vehicle starts cruising in the air mass, not 1-3 m/s off its airspeed."
   - "Table 4 gains are the 'paper' preset; the default gains are tuned for this plant (docs/control.md)."
 presets:
   paper:                   # Table 4 initial gains, same channel errors; bounds +-50 % around them
