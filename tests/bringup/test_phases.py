@@ -59,9 +59,7 @@ def test_phase_succeeds_nominal(phase):
 # (README, Flight results; docs/control.md, Limits). strict: the day one passes, its test
 # fails until the mark is removed.
 MISSES = {
-    ("cruise", 1): "rms_airspeed_error 0.23 m/s > 0.2 (starts stalled; ideal throttle-only bound 0.201)",
-    ("cruise", 3): "rms_airspeed_error 0.23 m/s > 0.2 (ideal throttle-only bound 0.221)",
-    ("cruise", 4): "rms_airspeed_error 0.24 m/s > 0.2 (ideal throttle-only bound 0.176)",
+    ("cruise", 4): "rms_airspeed_error 0.210 m/s > 0.2 (too fast while the throttle sits at 0; docs/control.md, Limits)",
 }
 
 
