@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from tailsitter_bringup.flight.config import load_phase
+from tailsitter_bringup.flight.config import PhaseConfigError, load_phase
 from tailsitter_bringup.flight.flight import Flight, initial_x13
 
 
@@ -25,3 +25,8 @@ def test_an_air_relative_start_flies_its_airspeed_in_the_first_gust(seed):
 def test_without_wind_both_readings_are_the_same_state():
     cfg = cruise("none", "air")
     assert np.array_equal(initial_x13(cfg, Flight(cfg, 0).sim), cfg.initial_state.x13())
+
+
+def test_an_air_relative_start_on_the_ground_is_refused_naming_the_key():
+    with pytest.raises(PhaseConfigError, match="velocity_relative_to"):
+        load_phase("takeoff", overrides={"initial_state": {"velocity_relative_to": "air"}})

@@ -67,6 +67,12 @@ class InitialState(StrictModel):
         "the air's velocity then (steady wind plus the first gust sample) is added (flight.initial_x13)")
     notes: str = Field("", description="how the table's values were read")
 
+    @model_validator(mode="after")
+    def _air_relative_start_is_airborne(self) -> "InitialState":
+        if self.velocity_relative_to == "air" and self.pd >= 0.0:
+            raise ValueError(f"velocity_relative_to: air needs an airborne start (pd < 0 m), got pd = {self.pd}")
+        return self
+
     def y12(self) -> np.ndarray:
         return np.array([getattr(self, name) for name in STATE_NAMES])
 
