@@ -62,7 +62,16 @@ class InitialState(StrictModel):
     phi: float
     theta: float
     psi: float
+    velocity_relative_to: Literal["ground", "air"] = Field(
+        "ground", description="u v w over the ground (the plant's state), or relative to the air at t = 0: "
+        "the air's velocity then (steady wind plus the first gust sample) is added (flight.initial_x13)")
     notes: str = Field("", description="how the table's values were read")
+
+    @model_validator(mode="after")
+    def _air_relative_start_is_airborne(self) -> "InitialState":
+        if self.velocity_relative_to == "air" and self.pd >= 0.0:
+            raise ValueError(f"velocity_relative_to: air needs an airborne start (pd < 0 m), got pd = {self.pd}")
+        return self
 
     def y12(self) -> np.ndarray:
         return np.array([getattr(self, name) for name in STATE_NAMES])
