@@ -120,3 +120,28 @@ def test_the_landing_stands_up_earlier_in_a_strong_wind_and_stays_up():
         ref = guidance.reference(0.01 * k, (0.0, 0.0, -h), (0.0, 0.0, 0.0), upright(0.0), 0.0, 0.0, strong)
         tilts.append(math.acos(-rotate(ref.e, (1.0, 0.0, 0.0))[2]))
     assert tilts[0] == pytest.approx(0.6) and tilts[1] == pytest.approx(0.14) and tilts[2] == pytest.approx(0.14)
+
+
+def test_the_landing_waits_over_the_pad_until_the_wind_lets_it_stand_up():
+    from tailsitter_awpid.config import LandingGuidance, TouchdownHold
+
+    wind_cfg = HoverWind(lean_margin_rad=0.1, drift_scale_m=0.3, max_lean_rad=0.6)
+    hold = TouchdownHold(altitude_m=1.5, max_wind_lean_rad=0.2, max_offset_m=0.3, steady_s=1.0)
+    cfg = LandingGuidance(kind="landing", descent_rate_mps=0.5, flare_altitude_m=3.0, touchdown_rate_mps=0.3,
+                          climb_accel_mps2=2.0, motor_cut_altitude_m=0.0, motor_cut_confirm_steps=5,
+                          upright_altitude_m=0.4, upright_max_tilt_rad=0.14, touchdown_hold=hold,
+                          outer=HoverOuterLoop(max_tilt_rad=0.6, wind=wind_cfg))
+    gusty = WindEstimate((0.0, 0.0, 0.0), (-G * math.tan(0.3), 0.0))  # takes 0.3 rad of lean
+    calm = WindEstimate((0.0, 0.0, 0.0), (-G * math.tan(0.1), 0.0))
+    guidance = make_guidance(cfg, G, DT)
+    refs = []
+    for k in range(1500):  # from 2 m: 10 s in the gust, then calm
+        wind = gusty if k < 1000 else calm
+        refs.append(guidance.reference(DT * k, (0.0, 0.0, -2.0), (0.0, 0.0, 0.0), upright(0.0), 0.0, 0.0, wind).h)
+    assert min(refs[:1000]) == pytest.approx(1.5, abs=5e-3)  # waits at the hold altitude
+    assert refs[1099] == pytest.approx(1.5, abs=5e-3)  # calm, but not yet for steady_s
+    assert refs[1499] < refs[1099] - 0.3 * 3.5  # then descends at the touchdown rate
+    off = make_guidance(cfg, G, DT)  # 0.5 m off the pad in calm air: not steady either
+    for k in range(1000):
+        h = off.reference(DT * k, (0.5 if k else 0.0, 0.0, -2.0), (0.0, 0.0, 0.0), upright(0.0), 0.0, 0.0, calm).h
+    assert h == pytest.approx(1.5, abs=5e-3)

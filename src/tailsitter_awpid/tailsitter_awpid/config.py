@@ -271,6 +271,24 @@ class TakeoffGuidance(StrictModel):
         {"target_altitude_m", "climb_rate_mps", "climb_accel_mps2", "outer"})
 
 
+class TouchdownHold(StrictModel):
+    """``touchdown_hold``: the landing's last metres wait until the vehicle is steady over the pad.
+
+    Below ``altitude_m`` (reference altitude) the descent goes on only while the vehicle has
+    been steady for ``steady_s``: the lean the estimated wind takes, atan(|a_w| / g), at most
+    ``max_wind_lean_rad``, and the horizontal distance from the hold point at most
+    ``max_offset_m``. Otherwise the climb-rate reference goes to 0 and the vehicle hovers
+    where it is (a go-around in place) until it is steady again. Once the stand-up for the
+    touchdown has begun (``upright_altitude_m``, ``upright_rate_rps``) the landing is committed.
+    """
+
+    altitude_m: float = Field(gt=0, description="m: below this reference altitude the descent waits while not steady")
+    max_wind_lean_rad: float = Field(gt=0, lt=1.2, description="rad: steady while the estimated wind's lean is below this")
+    max_offset_m: float = Field(gt=0, description="m: steady while the horizontal distance from the hold point is below this")
+    steady_s: float = Field(ge=0, description="s the vehicle must have been steady before the descent goes on")
+    live_fields: ClassVar[frozenset[str]] = frozenset({"altitude_m", "max_wind_lean_rad", "max_offset_m", "steady_s"})
+
+
 class LandingGuidance(StrictModel):
     """Vertical descent holding the start position, slowing near the ground, motor cut on contact.
 
@@ -282,7 +300,8 @@ class LandingGuidance(StrictModel):
     to upright_max_tilt_rad: the vehicle stands up for the touchdown (tilt criterion) and
     drifts for that short time. With upright_rate_rps the stand-up starts higher in wind:
     below max(upright_altitude_m, touchdown_rate_mps (lean_w - upright_max_tilt_rad) /
-    upright_rate_rps), lean_w = atan(|a_w| / g) the lean the estimated wind takes.
+    upright_rate_rps), lean_w = atan(|a_w| / g) the lean the estimated wind takes. With
+    ``touchdown_hold`` the last metres wait until the vehicle is steady over the pad.
     """
 
     kind: Literal["landing"]
@@ -298,11 +317,13 @@ class LandingGuidance(StrictModel):
     upright_rate_rps: float | None = Field(
         None, gt=0, description="rad/s the vehicle stands up at against the wind: the stand-up starts high enough "
                                 "to take the wind's lean off at this rate (None: at upright_altitude_m only)")
+    touchdown_hold: TouchdownHold | None = Field(
+        None, description="wait below its altitude until steady over the pad (None: descend without waiting)")
     outer: HoverOuterLoop
     live_fields: ClassVar[frozenset[str]] = frozenset(
         {"descent_rate_mps", "flare_altitude_m", "touchdown_rate_mps", "climb_accel_mps2",
          "motor_cut_altitude_m", "motor_cut_confirm_steps", "upright_altitude_m", "upright_max_tilt_rad",
-         "upright_rate_rps", "outer"})
+         "upright_rate_rps", "touchdown_hold", "outer"})
 
 
 class LevelFlight(StrictModel):

@@ -138,6 +138,11 @@ class HoverGuidance:
     def _touch_ground(self, h: float) -> None:
         """Latch :attr:`motor_cut` from the measured altitude ``h`` (m); hover alone never cuts."""
 
+    def _watch(self, p_err_ne: tuple[float, float], wind_lean: float) -> None:
+        """See this step's horizontal distance to the hold point (``p_err_ne``, m, NED north,
+        east) and the lean the estimated wind takes (``wind_lean``, rad) before the climb-rate
+        command; hover alone does not look."""
+
     def _lean_limit(self, h: float, limit: float, wind_lean: float) -> float:
         """Lean limit (rad) of the position hold at the measured altitude ``h`` (m), given the
         limit of the flight so far (``limit``, rad) and the lean the estimated wind takes
@@ -166,14 +171,16 @@ class HoverGuidance:
         if self.profile is None:
             self.hold_ne = (p_ned[0], p_ned[1])
             self.profile = VerticalProfile(h, -v_ned[2], cfg.climb_accel_mps2, self.dt)
-        h_ref, climb = self.profile.advance(self._climb_command(self.profile.h))
-        self._touch_ground(h)
         hold_n, hold_e = self.hold_ne
         p_err, v_err = (hold_n - p_ned[0], hold_e - p_ned[1]), (-v_ned[0], -v_ned[1])
         a_w = wind.accel_ne if outer.wind is not None else (0.0, 0.0)
+        wind_lean = math.atan(math.hypot(*a_w) / self.gravity)
+        self._watch(p_err, wind_lean)
+        h_ref, climb = self.profile.advance(self._climb_command(self.profile.h))
+        self._touch_ground(h)
         share = outer.wind.feedforward if outer.wind is not None else 0.0
         feedforward = (-share * a_w[0], -share * a_w[1])
-        tilt = self._lean_limit(h, self._wind_lean_limit(a_w), math.atan(math.hypot(*a_w) / self.gravity))
+        tilt = self._lean_limit(h, self._wind_lean_limit(a_w), wind_lean)
         demand = hover_demand(self.position_gains, self.gravity, p_err, v_err, tilt, feedforward)
         if outer.heading_rate_rps > 0.0:
             self.heading = steer_heading(self.heading, demand, outer.heading_steer_accel_mps2,
@@ -207,11 +214,22 @@ class LandingHover(HoverGuidance):
         super().__init__(cfg, gravity, dt)
         self.on_ground_steps = 0  # consecutive steps at or below the motor-cut altitude
         self.standing_up = False  # latched once below the stand-up altitude
+        self.steady_steps = 0  # consecutive steps steady over the pad (touchdown_hold)
+
+    def _watch(self, p_err_ne: tuple[float, float], wind_lean: float) -> None:
+        hold = self.cfg.touchdown_hold
+        steady = hold is not None and wind_lean <= hold.max_wind_lean_rad and math.hypot(*p_err_ne) <= hold.max_offset_m
+        self.steady_steps = self.steady_steps + 1 if steady else 0
 
     def _climb_command(self, h_ref: float) -> float:
         cfg = self.cfg
         blend = min(1.0, max(0.0, h_ref / cfg.flare_altitude_m))
-        return -(cfg.touchdown_rate_mps + blend * (cfg.descent_rate_mps - cfg.touchdown_rate_mps))
+        sink = cfg.touchdown_rate_mps + blend * (cfg.descent_rate_mps - cfg.touchdown_rate_mps)
+        hold = cfg.touchdown_hold
+        if hold is not None and not self.standing_up and self.steady_steps * self.dt < hold.steady_s:
+            # not steady over the pad: stop at the hold altitude (v^2 = 2 a d), or where it is below it
+            sink = min(sink, math.sqrt(2.0 * cfg.climb_accel_mps2 * max(0.0, h_ref - hold.altitude_m)))
+        return -sink
 
     def _touch_ground(self, h: float) -> None:
         cfg = self.cfg
