@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from tailsitter_sim import Plant, TrimError, trim_hover, trim_level
+from tailsitter_sim import Plant, TrimError, trim_hover, trim_hover_in_wind, trim_level
 from tailsitter_sim.frames import rotation_body_to_ned
 
 VBAT = Plant("vbat")
@@ -49,3 +49,18 @@ def test_trim_errors():
         trim_hover(Plant("aerosonde"))  # no slipstream surfaces: no roll authority at rest
     with pytest.raises(TrimError, match="limits"):
         trim_level(VBAT, 40.0)  # needs more than full throttle
+
+
+def test_hover_in_wind_holds_position_and_leans_more_the_stronger_the_wind():
+    plant = Plant("vbat")
+    calm = trim_hover_in_wind(plant, 0.0)
+    np.testing.assert_allclose(calm.delta, trim_hover(plant).delta, atol=1e-9)
+    assert calm.alpha == pytest.approx(0.0, abs=1e-9)
+    leans = []
+    for wind in (2.0, 4.0, 6.0):
+        trim = trim_hover_in_wind(plant, wind)
+        d = plant.derivatives(trim.x13, trim.delta, (-wind, 0.0, 0.0))
+        np.testing.assert_allclose(d[[3, 5, 10, 11, 12]], 0.0, atol=1e-8)  # held: no force in the lean's plane, no moment
+        assert trim.delta[1] < 0.0  # the elevator holds the wind's pitching moment
+        leans.append(trim.alpha)
+    assert 0.0 < leans[0] < leans[1] < leans[2] < 0.8

@@ -6,11 +6,11 @@ Public API (ROS-free)::
 """
 from .plant import Plant
 from .simulator import ActuatorLag, Event, EVENT_KINDS, SensorNoise, SimConfig, Simulator
-from .trim import Trim, TrimError, trim_hover, trim_level
+from .trim import Trim, TrimError, trim_hover, trim_hover_in_wind, trim_level
 from .vehicle import Vehicle, VehicleConfigError, load_vehicle, shipped_vehicles
 
 __all__ = [
     "ActuatorLag", "EVENT_KINDS", "Event", "Plant", "SensorNoise", "SimConfig", "Simulator", "Trim",
     "TrimError", "Vehicle", "VehicleConfigError", "load_vehicle", "shipped_vehicles", "trim_hover",
-    "trim_level",
+    "trim_hover_in_wind", "trim_level",
 ]

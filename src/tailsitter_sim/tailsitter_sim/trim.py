@@ -101,3 +101,33 @@ def trim_hover(plant: Plant, pd: float = -10.0) -> Trim:
     delta = np.array([delta_a, 0.0, delta_t, delta_r])
     _check_limits(plant, delta, "hover")
     return Trim(0.0, delta, x13, float(np.max(np.abs(plant.derivatives(x13, delta)[3:]))))
+
+
+def trim_hover_in_wind(plant: Plant, wind_mps: float, pd: float = -10.0) -> Trim:
+    """Hover on the tail holding position in a steady horizontal wind of ``wind_mps`` (m/s)
+    on the belly: the wind blows from the north toward the south, the belly faces north
+    (psi = 0) and the thrust axis leans into the wind (theta = 90 deg - lean).
+
+    Solves u_dot = w_dot = p_dot = q_dot = r_dot = 0 (at rest: the force in the plane of the
+    lean and the three moments) for (lean, delta_a, delta_e, delta_t, delta_r); the lean is
+    returned as ``alpha`` (rad; at rest in the wind the angle of attack is 90 deg - lean),
+    the side force (v_dot) is left in ``residual`` as in :func:`trim_hover`. What it shows:
+    the lean the wind takes, the thrust it leaves (the wing's lift in the wind carries part
+    of the weight) and the elevator the wind's pitching moment takes. ``pd`` (m) places the state.
+    """
+    base = trim_hover(plant, pd).delta
+    wind = (-float(wind_mps), 0.0, 0.0)
+
+    def state(lean: float) -> np.ndarray:
+        return np.concatenate(([0.0, 0.0, pd, 0.0, 0.0, 0.0],
+                               quaternion_from_euler(0.0, math.pi / 2 - lean, 0.0), [0.0, 0.0, 0.0]))
+
+    def residual(z):
+        lean, *delta = z
+        return plant.derivatives(state(lean), delta, wind)[[3, 5, 10, 11, 12]]
+
+    lean, *delta = _newton(residual, [0.3 * wind_mps ** 2 / plant.gravity, *base])
+    delta = np.array(delta)
+    _check_limits(plant, delta, f"hover in a {wind_mps} m/s wind")
+    x13 = state(lean)
+    return Trim(lean, delta, x13, float(np.max(np.abs(plant.derivatives(x13, delta, wind)[3:]))))
