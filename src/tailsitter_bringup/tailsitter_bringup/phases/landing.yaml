@@ -38,7 +38,7 @@ controller:
     hover_drag_per_mass_per_m: 0.3   # 1/m: 0.454 N/(m/s)^2 on the belly (Plant.forces_moments) / 1.5 kg
   guidance:
     kind: landing
-    descent_rate_mps: 0.5
+    descent_rate_mps: 0.8   # m/s above the flare: leaves 20 s of the 80 for the touchdown hold to wait
     flare_altitude_m: 3.0
     touchdown_rate_mps: 0.3
     climb_accel_mps2: 2.0   # also brings Table 5's 5 m/s climb to a stop in 2.5 s (3.0: seed 13 lost attitude at low thrust)
@@ -48,6 +48,11 @@ controller:
     upright_max_tilt_rad: 0.14  # ... lean at most 0.14 rad (8 deg): touch down nearly upright (tilt < 10 deg)
     upright_rate_rps: 0.15      # rad/s: in a strong wind the stand-up starts higher, to take its lean off in time
                                 # (moderate, seeds 0-99: 13 crashes; 20 at 0.25 rad/s; 46 standing up from 0.4 m only)
+    touchdown_hold:             # the last 1.5 m wait until the vehicle is steady over the pad (docs/control.md)
+      altitude_m: 1.5           # m: below it the descent goes on only while steady ...
+      max_wind_lean_rad: 0.2    # ... the estimated wind taking at most 0.2 rad of lean (about 2.6 m/s on the belly) ...
+      max_offset_m: 0.3         # ... within 0.3 m of the hold point ...
+      steady_s: 1.0             # ... for 1 s; otherwise it hovers where it is
     outer:
       max_tilt_rad: 0.6    # rad: leans into sustained gusts (the landing has no tilt criterion before contact;
                            # 0.5: 7 of the 12 light-turbulence drift misses of seeds 0-99 more)
@@ -57,7 +62,7 @@ controller:
         drift_scale_m: 0.3       # m: kp_pos 3.27 /s^2, kd_pos 2.56 /s (LQR)
         max_lean_rad: 0.6
         weathervane: belly       # belly into the wind: the elevator, not the weak rudder, leans
-        weathervane_rate_rps: 0.5
+        weathervane_rate_rps: 1.0   # rad/s: a wind on the span saturates the rudder (0.84 N m at 0.4 rad) sooner than 0.5 turns away from it
         weathervane_min_accel_mps2: 0.3
   channels:                # adaptation: docs/control.md (the error-energy law, per channel)
     delta_a:               # u1: rotation about body x = about the vertical in hover (heading)
@@ -107,9 +112,9 @@ deviations:
   - "Table 5 Pn = 30 is read as 30 m altitude (pn = 0, pd = -30 m NED), as the text says."
   - "Table 5 u = 5 m/s kept as printed: a 5 m/s climb along body x (up) at the start."
   - "Table 6 gains (u1 kp -3.5 ki -0.01 kd -0.001, ...) are the 'paper' preset; the default gains are tuned for this plant (docs/control.md)."
-  - "The descent profile (0.5 m/s, slowing to 0.3 m/s below 3 m) and the motor cut on contact are ours; the paper gives no landing reference."
-  - "The vehicle stands up (lean <= 0.1 rad) below 0.3 m for the touchdown: ours."
-  - "The hover heading is steered (the belly turns toward the demanded horizontal acceleration, docs/control.md); ours, the paper gives no heading reference."
+  - "The descent profile (0.8 m/s, slowing to 0.3 m/s below 3 m), the wait over the pad below 1.5 m until steady, and the motor cut on contact are ours; the paper gives no landing reference."
+  - "The vehicle stands up (lean <= 0.14 rad) below 0.4 m, higher in a strong wind, for the touchdown: ours."
+  - "The hover heading is steered (the weathervane turns the belly into the estimated wind, docs/control.md); ours, the paper gives no heading reference."
 presets:
   paper:                   # Table 6 initial gains, same channel errors; bounds +-50 % around them
     controller:

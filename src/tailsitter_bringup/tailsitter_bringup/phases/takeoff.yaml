@@ -46,7 +46,7 @@ controller:
         drift_scale_m: 0.3       # m of drift weighing as much as that lean: kp_pos 3.27 /s^2, kd_pos 2.56 /s (LQR)
         max_lean_rad: 0.384      # 22 deg: the tilt overshoots the reference by up to 3 deg, the criterion caps at 25
         weathervane: belly       # belly into the wind: least force (0.454 against 0.538 V^2 N span-on) and the elevator leans
-        weathervane_rate_rps: 0.5
+        weathervane_rate_rps: 1.0   # rad/s: a wind on the span saturates the rudder (0.84 N m at 0.4 rad) sooner than 0.5 turns away from it
         weathervane_min_accel_mps2: 0.3
   channels:                # adaptation: docs/control.md (the error-energy law, per channel)
     delta_a:               # u1: rotation about body x = about the vertical in hover (heading)
