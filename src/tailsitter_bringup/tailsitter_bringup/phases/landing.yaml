@@ -38,7 +38,7 @@ controller:
     hover_drag_per_mass_per_m: 0.3   # 1/m: 0.454 N/(m/s)^2 on the belly (Plant.forces_moments) / 1.5 kg
   guidance:
     kind: landing
-    descent_rate_mps: 0.8   # m/s above the flare: leaves 20 s of the 80 for the touchdown hold to wait
+    descent_rate_mps: 0.8   # m/s above the flare: touchdown at 50 s in calm air, 30 s of the 80 left for the touchdown hold to wait
     flare_altitude_m: 3.0
     touchdown_rate_mps: 0.3
     climb_accel_mps2: 2.0   # also brings Table 5's 5 m/s climb to a stop in 2.5 s (3.0: seed 13 lost attitude at low thrust)
