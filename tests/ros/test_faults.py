@@ -34,7 +34,7 @@ def test_killed_node_stops_the_graph_and_names_it(tmp_path, bringup):
     run = bringup(tmp_path / "run", "--phase", "cruise", "--realtime", "--duration", "60")
     run.wait_for_log("sim", "progress")
     os.kill(run.node_pids()[topics.AWPID], signal.SIGKILL)
-    code = run.communicate(timeout_s=15)  # bringup notices and stops the rest (how fast: the bench's business)
+    code = run.communicate(timeout_s=30)  # bringup notices and stops the rest (how fast: the bench's business)
     assert code == 1
     assert "node awpid exited with code -9" in run.stderr
     assert "awpid: ready" in run.stderr  # its last output is shown
@@ -54,7 +54,7 @@ def test_killed_recorder_is_recovered_missing_under_a_second(tmp_path, bringup, 
     wait_until(lambda: latest["t"] > 3.0, 60.0, "3 s of sim time")
     os.kill(run.node_pids()[topics.RECORDER], signal.SIGKILL)
     t_kill = latest["t"]  # real time: sim seconds are wall seconds
-    assert run.communicate(timeout_s=15) == 1
+    assert run.communicate(timeout_s=30) == 1
     assert "node recorder exited with code -9" in run.stderr
     # bringup recovered the killed recorder's chunks into a valid bag (recover.recover)
     assert "into a valid bag" in run.stderr, run.stderr

@@ -52,11 +52,11 @@ def test_live_graph_topics_parameters_and_ctrl_c(tmp_path, bringup, observer):
                    GetParameters.Request(names=["sim.rate_hz", "steps"]))
     assert answer.values[0].double_value == 100.0 and answer.values[1].integer_value == 6000
 
-    # Ctrl-C: bringup stops every node and exits (communicate fails the test after 10 s),
+    # Ctrl-C: bringup stops every node and exits (communicate fails the test after 30 s),
     # leaving a valid bag; how fast is the graph bench's business, not an assert's
     pids = run.node_pids()
     run.popen.send_signal(signal.SIGINT)
-    code = run.communicate(timeout_s=10)
+    code = run.communicate(timeout_s=30)
     assert code == 130, run.stderr
     for name, pid in pids.items():
         with pytest.raises(ProcessLookupError):

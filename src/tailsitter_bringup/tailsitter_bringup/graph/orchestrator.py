@@ -39,7 +39,7 @@ from ..analysis.bagread import BagError, flight_record, lost_messages, read_run
 from ..flight.config import PhaseConfig
 from .domain import graph_environment, reserve_domain
 from ..flight.metrics import FlightRecord, compute_metrics, write_metrics
-from .processes import SIGINT_TIMEOUT_S, NodeProcess, stop_all
+from .processes import RECORDER_CLOSE_TIMEOUT_S, SIGINT_TIMEOUT_S, NodeProcess, stop_all
 from ..flight.flight import initial_command, initial_x13
 
 MODULES = {
@@ -281,12 +281,14 @@ def _stop_graph(processes: dict[str, NodeProcess], *, graceful: bool) -> None:
     load) gets the reliable repair of what it missed, which takes seconds, instead of losing
     it and every later sample with the writer. After a phase that ended normally the writers
     get that whole wait (``graceful``); on Ctrl-C or a failure, SIGINT_TIMEOUT_S, then SIGTERM
-    (which ends the wait) keeps the stop within a few seconds.
+    (which ends the wait) keeps the stop within a few seconds. The recorder then gets
+    RECORDER_CLOSE_TIMEOUT_S to close its bag and exit (it ends as soon as it has).
     """
     writers = [p for n, p in processes.items() if n != topics.RECORDER]
     sigint_timeout_s = topics.FINISH_ACK_TIMEOUT_S + 1.0 if graceful else SIGINT_TIMEOUT_S
     stop_all(writers, sigint_timeout_s=sigint_timeout_s)
-    stop_all([p for n, p in processes.items() if n == topics.RECORDER])
+    stop_all([p for n, p in processes.items() if n == topics.RECORDER],
+             sigint_timeout_s=RECORDER_CLOSE_TIMEOUT_S)
 
 
 def _watch(processes: dict[str, NodeProcess], progress: _Progress,

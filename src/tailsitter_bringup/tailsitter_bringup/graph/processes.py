@@ -28,6 +28,10 @@ from .domain import runs_project_profile
 
 LAST_LINES = 20
 SIGINT_TIMEOUT_S = 2.0
+# The recorder's SIGINT drains what is queued and closes the bag, then the process tears down
+# rclpy and Fast DDS; at load 16-25 that took over 2 s, and a SIGTERM during the interpreter's
+# teardown (Python's handlers are gone by then) ended a recorder whose bag was complete with -15.
+RECORDER_CLOSE_TIMEOUT_S = 10.0
 SIGTERM_TIMEOUT_S = 1.5
 
 
