@@ -3,15 +3,19 @@ import typing
 
 import pytest
 
-from tailsitter_awpid.config import Guidance
+from tailsitter_awpid.config import Guidance, ModeGuidance
 from tailsitter_awpid.guidance import GUIDANCE, CruiseHoldGuidance, LandingHover, TakeoffHover, make_guidance
 from tailsitter_bringup.flight.config import load_phase
 
 
+def _kinds(annotated) -> set[str]:
+    union = typing.get_args(typing.get_args(annotated)[0])  # Annotated[Union[...], discriminator]
+    return {typing.get_args(model.model_fields["kind"].annotation)[0] for model in union}
+
+
 def test_every_guidance_kind_of_the_schema_has_a_class_and_no_other():
-    union = typing.get_args(typing.get_args(Guidance)[0])  # Annotated[Union[...], discriminator]
-    kinds = {typing.get_args(model.model_fields["kind"].annotation)[0] for model in union}
-    assert kinds == set(GUIDANCE)
+    assert _kinds(ModeGuidance) == set(GUIDANCE)
+    assert _kinds(Guidance) == set(GUIDANCE) | {"mission"}  # the mission: modes, each a ModeGuidance
 
 
 @pytest.mark.parametrize("phase, cls", [("takeoff", TakeoffHover), ("landing", LandingHover),

@@ -1,4 +1,5 @@
-"""The phase's command source, chosen in one place: the AWPID :class:`Controller`, or in the
+"""The phase's command source, chosen in one place: the AWPID :class:`Controller`, the
+mission's :class:`~.mission.MissionController` (guidance kind ``mission``), or in the
 identification phase the open-loop excitation around u(-1). The in-process flight and the
 awpid node both build theirs here, so they make the same choice and the same numbers.
 
@@ -12,8 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 from tailsitter_wnn_id.excitation import ExcitationConfig, excitation_command
 
-from .config import ControllerConfig
+from .config import ControllerConfig, MissionGuidance
 from .controller import Controller
+from .mission import MissionController
 
 
 @dataclass(frozen=True)
@@ -39,6 +41,8 @@ class ExcitationSource:
 def make_command_source(controller: ControllerConfig | None, excitation: ExcitationConfig | None,
                         initial_command: np.ndarray, seed: int):
     """The controller when the phase has one, else the excitation around ``initial_command``."""
+    if controller is not None and isinstance(controller.guidance, MissionGuidance):
+        return MissionController(controller, initial_command)
     if controller is not None:
         return Controller(controller, initial_command)
     if excitation is not None:

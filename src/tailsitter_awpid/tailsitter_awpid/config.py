@@ -11,20 +11,23 @@ from typing import Annotated, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from .route import build_path, route_problems
+
 CHANNELS = ("delta_a", "delta_e", "delta_t", "delta_r")
 """Actuator channels u1..u4 in the paper's order."""
 
 Y12_NAMES = ("pn", "pe", "pd", "u", "v", "w", "p", "q", "r", "phi", "theta", "psi")
 """The paper's output vector; the identifier's sensitivity rows are in this order."""
 
-ERROR_NAMES = Y12_NAMES + ("Va", "h")
+ERROR_NAMES = Y12_NAMES + ("Va", "h", "hdot")
 """Signals a channel's error can be built from (reference minus measurement).
 
 pn pe pd: NED position (m); u v w: body FRD velocity (m/s); p q r: body rates (rad/s);
 phi theta psi: body-axis components (about body x, y, z) of the quaternion attitude error
 (rad), equal to the Euler-angle errors for small errors in level flight and free of the
 Euler singularity at theta = 90 deg; Va: airspeed (m/s, the measured air data through
-airspeed.ComplementaryAirspeed); h: altitude (m).
+airspeed.ComplementaryAirspeed); h: altitude (m); hdot: climb rate (m/s, up positive, NED
+-vd), the vertical speed whatever the attitude (body u is the climb rate only in hover).
 """
 
 ErrorName = Literal[ERROR_NAMES]  # the schema's names, generated from the one declaration
@@ -157,18 +160,19 @@ class LandingGuidance(StrictModel):
     upright_altitude_m: float = Field(
         0.0, ge=0, description="m: below this measured altitude the lean is limited to upright_max_tilt_rad (0 = never)")
     upright_max_tilt_rad: float = Field(0.1, ge=0, description="rad, lean limit for the touchdown")
+    hold_position: tuple[float, float] | None = Field(
+        None, description="NED north, east (m) held over the descent (the pad); None: the start position")
     outer: HoverOuterLoop
 
 
-class CruiseGuidance(StrictModel):
-    """Straight and level: hold airspeed, the start altitude and heading.
+class CruisePitchLoop(StrictModel):
+    """Level flight's longitudinal outer loop (guidance.CruiseHoldGuidance.pitch_reference):
 
-    Outer loops: theta_ref = theta_trim + kp_h (h_ref - h) - kd_h hdot - kp_Va (Va_ref - Va)
-    (the offset limited, then low-passed with time constant pitch_filter_s), and never more than theta + (max_alpha_rad - alpha) with alpha the
-    measured angle of attack (a stall limiter); phi_ref = kp_psi * wrap(psi_ref - psi) (limited).
+    theta_ref = theta_trim + kp_h (h_ref - h) - kd_h hdot - kp_Va (Va_ref - Va) (the offset
+    limited, then low-passed with time constant pitch_filter_s), and never more than
+    theta + (max_alpha_rad - alpha) with alpha the measured angle of attack (a stall limiter).
     """
 
-    kind: Literal["cruise"]
     airspeed_mps: float = Field(gt=0)
     theta_trim_rad: float
     kp_h: float = Field(ge=0, description="rad/m")
@@ -178,13 +182,230 @@ class CruiseGuidance(StrictModel):
     pitch_filter_s: float = Field(
         0.0, ge=0, description="s, first-order low-pass of the pitch offset (0 = none): a smoother reference")
     max_alpha_rad: float = Field(gt=0, description="stall limiter on the pitch reference")
+
+
+class CruiseGuidance(CruisePitchLoop):
+    """Straight and level: hold airspeed, the start altitude and heading.
+
+    The pitch loop of :class:`CruisePitchLoop`; phi_ref = kp_psi * wrap(psi_ref - psi) (limited).
+    """
+
+    kind: Literal["cruise"]
     kp_psi: float = Field(ge=0, description="rad/rad")
     max_bank_rad: float = Field(gt=0)
 
 
-Guidance = Annotated[
-    Union[TakeoffGuidance, LandingGuidance, CruiseGuidance], Field(discriminator="kind")
+class Waypoint(StrictModel):
+    """A route point (NED north, east, m) and the radius of the turn flown at it (m; 0 at the
+    first and the last point, which are not turned at)."""
+
+    pn: float
+    pe: float
+    turn_radius_m: float = Field(0.0, ge=0)
+
+
+class RouteGuidance(CruisePitchLoop):
+    """Level flight along straight legs between waypoints, each corner flown as an arc of the
+    point's turn radius (route.py), altitude_m held by the pitch loop of :class:`CruisePitchLoop`.
+
+    Lateral guidance (L1, Park et al. 2004): the reference point lies l1_distance_m ahead on
+    the path; eta = wrap(chi_path - chi) - asin(cross_track / l1_distance_m) (chi: the course
+    over ground), the lateral acceleration a = V^2 kappa + 2 V^2 sin(eta) / L1 (kappa the
+    path's curvature), bank phi_ref = atan(a / g) limited to max_bank_rad; the yaw reference
+    leads the measured heading by eta (limited to max_yaw_lead_rad), so the rudder helps the
+    course and never holds a crab against the wind.
+    """
+
+    kind: Literal["route"]
+    altitude_m: float = Field(gt=0, description="m, held along the route")
+    waypoints: list[Waypoint] = Field(min_length=2)
+    l1_distance_m: float = Field(gt=0, description="m, look-ahead of the L1 law")
+    max_bank_rad: float = Field(gt=0, lt=1.2)
+    max_yaw_lead_rad: float = Field(gt=0, description="rad, limit of the yaw reference's lead on the heading")
+
+
+class FrontTransitionGuidance(StrictModel):
+    """Hover -> level flight (tail-sitter front transition, PX4 VT_F_TRANS_DUR-like).
+
+    From the latched start (position, altitude, time t0) the pitch reference falls from 90 deg
+    to end_pitch_rad over pitch_over_s (a smoothstep: no rate step at either end), wings level,
+    heading heading_rad; the altitude reference stays at the start altitude (the throttle holds
+    it while the wing takes over the weight). Then the pitch stays at end_pitch_rad.
+    """
+
+    kind: Literal["front_transition"]
+    pitch_over_s: float = Field(gt=0, description="s, duration of the pitch-over")
+    end_pitch_rad: float = Field(gt=-0.5, lt=1.5, description="rad, pitch at the end of the pitch-over")
+    heading_rad: float = Field(description="rad, course of the transition (NED, 0 = north)")
+    airspeed_mps: float = Field(gt=0, description="m/s, the transition airspeed (the speed reference)")
+
+
+class BackTransitionGuidance(StrictModel):
+    """Level flight -> hover: the pitch reference rises from the latched pitch to
+    90 deg + brake_pitch_rad over pitch_up_s (a smoothstep; beyond 90 deg the thrust brakes),
+    heading latched, altitude reference the start altitude (the throttle holds it)."""
+
+    kind: Literal["back_transition"]
+    pitch_up_s: float = Field(gt=0, description="s")
+    brake_pitch_rad: float = Field(ge=0, lt=0.6, description="rad beyond vertical: the thrust brakes")
+
+
+class HoverHoldGuidance(StrictModel):
+    """Hover at altitude_m (None: the start altitude) over a hold point that moves from the
+    latched start toward ``target`` (NED north, east, m; None: stays) at approach_speed_mps."""
+
+    kind: Literal["hover"]
+    altitude_m: float | None = Field(None, gt=0)
+    target: tuple[float, float] | None = None
+    approach_speed_mps: float = Field(gt=0, description="m/s, speed of the hold point")
+    climb_rate_mps: float = Field(gt=0)
+    climb_accel_mps2: float = Field(gt=0, description="ramp of the climb-rate reference")
+    outer: HoverOuterLoop
+
+
+ModeGuidance = Annotated[
+    Union[TakeoffGuidance, LandingGuidance, CruiseGuidance, RouteGuidance, FrontTransitionGuidance,
+          BackTransitionGuidance, HoverHoldGuidance], Field(discriminator="kind")
 ]
+"""The guidance of one flight mode (guidance.GUIDANCE has a class for each kind)."""
+
+
+class Pad(StrictModel):
+    """Where the mission takes off and lands: NED north, east (m) and the pad's height above
+    the ground plane (m; the sim's ground is pd = 0, so a pad below it is unreachable)."""
+
+    pn: float
+    pe: float
+    h_m: float = Field(0.0, description="m above the ground plane (>= 0)")
+
+    @model_validator(mode="after")
+    def _on_or_above_ground(self) -> "Pad":
+        if self.h_m < 0.0:
+            raise ValueError(f"h_m: {self.h_m} m is below the ground (pd = 0): the pad is unreachable")
+        if self.h_m > 0.0:
+            raise ValueError(f"h_m: {self.h_m} m: the sim has one ground plane (pd = 0); a raised pad is not modelled")
+        return self
+
+
+class Mode(StrictModel):
+    """One flight mode of the mission: its guidance, the channel set that flies it (a name of
+    controller.channel_sets, or ``default`` for controller.channels) and its timeout (s from
+    entering the mode; reaching it aborts the mission)."""
+
+    channels: str = "default"
+    timeout_s: float = Field(gt=0)
+
+
+class TakeoffMode(Mode):
+    """Vertical climb from the pad; done once |h - target| <= altitude_tolerance_m and the
+    speed <= speed_tolerance_mps for settle_s (measured)."""
+
+    guidance: TakeoffGuidance
+    altitude_tolerance_m: float = Field(gt=0)
+    speed_tolerance_mps: float = Field(gt=0)
+    settle_s: float = Field(ge=0)
+
+
+class FrontTransitionMode(Mode):
+    """Done once the pitch-over is over and the (filtered) airspeed >= transition_airspeed_mps;
+    aborts (back to hover) at timeout_s (PX4 VT_TRANS_TIMEOUT) or once the altitude is
+    max_altitude_loss_m below the start (quad-chute)."""
+
+    guidance: FrontTransitionGuidance
+    transition_airspeed_mps: float = Field(gt=0)
+    max_altitude_loss_m: float = Field(gt=0)
+
+
+class FixedWingMode(Mode):
+    """The route in level flight. Done once the distance to the pad along the last leg is the
+    back transition's distance (BackTransitionMode.distance_m); aborts once the altitude is
+    max_altitude_loss_m below the route's."""
+
+    guidance: RouteGuidance
+    max_altitude_loss_m: float = Field(gt=0)
+
+
+class BackTransitionMode(Mode):
+    """Started distance_m = V^2 / (2 deceleration_mps2) + margin_m before the pad (V the route's
+    airspeed); done once the pitch-up is over and the ground speed <= exit_ground_speed_mps, or
+    after duration_s (PX4 VT_B_TRANS_DUR); aborts once the altitude is max_altitude_loss_m
+    below the start (quad-chute). timeout_s is not used: the duration ends it."""
+
+    guidance: BackTransitionGuidance
+    deceleration_mps2: float = Field(gt=0, description="m/s^2, the mean deceleration measured in the back transition")
+    margin_m: float = Field(ge=0)
+    exit_ground_speed_mps: float = Field(gt=0)
+    duration_s: float = Field(gt=0)
+    max_altitude_loss_m: float = Field(gt=0)
+
+    def distance_m(self, airspeed_mps: float) -> float:
+        """m before the pad at which the back transition starts."""
+        return airspeed_mps**2 / (2.0 * self.deceleration_mps2) + self.margin_m
+
+
+class HoverMode(Mode):
+    """Hover back to the pad (the guidance's target is the pad); done once within
+    capture_radius_m of it at a speed <= speed_tolerance_mps for settle_s."""
+
+    guidance: HoverHoldGuidance
+    capture_radius_m: float = Field(gt=0)
+    speed_tolerance_mps: float = Field(gt=0)
+    settle_s: float = Field(ge=0)
+
+
+class LandingMode(Mode):
+    """Descent onto the pad (the guidance holds the pad); done at the motor cut."""
+
+    guidance: LandingGuidance
+
+
+class AbortMode(StrictModel):
+    """Where an abort goes: hover holding the abort position (the guidance's target is ignored)."""
+
+    channels: str = "default"
+    guidance: HoverHoldGuidance
+
+
+class MissionGuidance(StrictModel):
+    """The full VTOL mission (mission.py): takeoff -> front_transition -> fixed_wing ->
+    back_transition -> hover -> landing, each a :class:`Mode`; ``abort`` on a timeout or an
+    altitude loss. The pad, the route and the altitudes are data here."""
+
+    kind: Literal["mission"]
+    pad: Pad
+    takeoff: TakeoffMode
+    front_transition: FrontTransitionMode
+    fixed_wing: FixedWingMode
+    back_transition: BackTransitionMode
+    hover: HoverMode
+    landing: LandingMode
+    abort: AbortMode
+
+    def modes(self) -> dict[str, Mode | AbortMode]:
+        return {name: getattr(self, name) for name in MISSION_MODES}
+
+    @model_validator(mode="after")
+    def _consistent(self) -> "MissionGuidance":
+        pad = (self.pad.pn, self.pad.pe)
+        last = self.fixed_wing.guidance.waypoints[-1]
+        if (last.pn, last.pe) != pad:
+            raise ValueError(f"fixed_wing.guidance.waypoints: the last point ({last.pn}, {last.pe}) "
+                             f"must be the pad ({pad[0]}, {pad[1]}): the back transition is placed before it")
+        if self.hover.guidance.target is not None and tuple(self.hover.guidance.target) != pad:
+            raise ValueError(f"hover.guidance.target {self.hover.guidance.target} is not the pad {pad} (leave it out)")
+        if self.landing.guidance.hold_position is not None and tuple(self.landing.guidance.hold_position) != pad:
+            raise ValueError(f"landing.guidance.hold_position {self.landing.guidance.hold_position} is not the pad {pad} (leave it out)")
+        return self
+
+
+MISSION_MODES = ("takeoff", "front_transition", "fixed_wing", "back_transition", "hover", "landing", "abort")
+"""The mission's modes in flying order (``abort``: only after an abort)."""
+
+Guidance = Annotated[
+    Union[TakeoffGuidance, LandingGuidance, CruiseGuidance, RouteGuidance, FrontTransitionGuidance,
+          BackTransitionGuidance, HoverHoldGuidance, MissionGuidance], Field(discriminator="kind")
+]
+
 
 
 class ControllerConfig(StrictModel):
@@ -200,3 +421,41 @@ class ControllerConfig(StrictModel):
     )
     guidance: Guidance
     channels: Channels
+    channel_sets: dict[str, Channels] = Field(
+        default_factory=dict, description="further named channel sets a mission's modes fly with (mission.py)")
+
+    @model_validator(mode="after")
+    def _channel_sets_named(self) -> "ControllerConfig":
+        if "default" in self.channel_sets:
+            raise ValueError("channel_sets: 'default' is the name of controller.channels")
+        if isinstance(self.guidance, MissionGuidance):
+            for name, mode in self.guidance.modes().items():
+                if mode.channels != "default" and mode.channels not in self.channel_sets:
+                    raise ValueError(f"guidance.{name}.channels: {mode.channels!r} is not 'default' "
+                                     f"nor among channel_sets {sorted(self.channel_sets)}")
+        elif self.channel_sets:
+            raise ValueError("channel_sets: only a mission (guidance.kind mission) switches channel sets")
+        self._route_reachable()
+        return self
+
+    def _route_reachable(self) -> None:
+        """A route's turns within the bank limit and, in a mission, room for the back transition."""
+        guidance, where = self.guidance, "guidance"
+        if isinstance(guidance, MissionGuidance):
+            guidance, where = self.guidance.fixed_wing.guidance, "guidance.fixed_wing.guidance"
+        if not isinstance(guidance, RouteGuidance):
+            return
+        problems = route_problems(guidance.waypoints, guidance.airspeed_mps, guidance.max_bank_rad,
+                                  self.gravity_mps2, where)
+        if not problems and isinstance(self.guidance, MissionGuidance):
+            last = build_path(guidance.waypoints)[-1]
+            distance = self.guidance.back_transition.distance_m(guidance.airspeed_mps)
+            if distance > last.length:
+                problems.append(f"guidance.back_transition: starts {distance:.1f} m before the pad, beyond the "
+                                f"last leg's straight {last.length:.1f} m ({where}.waypoints)")
+        if problems:
+            raise ValueError("; ".join(problems))
+
+    def channels_named(self, name: str) -> Channels:
+        """controller.channels for ``default``, else channel_sets[name]."""
+        return self.channels if name == "default" else self.channel_sets[name]

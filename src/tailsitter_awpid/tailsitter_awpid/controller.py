@@ -110,6 +110,7 @@ class Controller:
             "p": -p, "q": -q, "r": -r,  # the rate reference is zero
             "phi": att[0], "theta": att[1], "psi": att[2],
             "Va": ref.Va - Va, "h": ref.h + pd,  # airspeed hold on the filtered measured Va
+            "hdot": v_ned[2] - ref.v_ned[2],  # climb rate -vd, reference minus measurement
         }
         errors = self._channel_errors(signals)
         events: tuple[str, ...] = ()

@@ -17,7 +17,10 @@ import math
 from dataclasses import dataclass
 
 from .attitude import Quat, Vec3, from_euler, multiply, pitch_of, tilt_from_up, wrap_angle, yaw_of
-from .config import CruiseGuidance, Guidance as GuidanceConfig, HoverOuterLoop, LandingGuidance, TakeoffGuidance
+from .config import (BackTransitionGuidance, CruiseGuidance, CruisePitchLoop, FrontTransitionGuidance,
+                     HoverHoldGuidance, HoverOuterLoop, LandingGuidance, ModeGuidance as GuidanceConfig,
+                     RouteGuidance, TakeoffGuidance)
+from .route import PathTracker, build_path
 
 
 @dataclass(frozen=True)
@@ -77,6 +80,20 @@ def steer_heading(outer: HoverOuterLoop, heading: float, demand_ne: tuple[float,
     return heading + min(step, max(-step, turn))
 
 
+def climb_toward(target_m: float, h_ref: float, rate: float, accel: float) -> float:
+    """Climb-rate command (m/s, up positive) toward ``target_m`` from ``h_ref`` (m) at up to
+    ``rate``, slowing so that the motion ends exactly there (v^2 = 2 a d, ``accel`` m/s^2)."""
+    to_go = target_m - h_ref
+    speed = min(rate, math.sqrt(2.0 * accel * abs(to_go)))
+    return math.copysign(speed, to_go)
+
+
+def smoothstep(x: float) -> float:
+    """3 x^2 - 2 x^3 on [0, 1] (0 before, 1 after): a ramp with zero slope at both ends."""
+    x = min(1.0, max(0.0, x))
+    return x * x * (3.0 - 2.0 * x)
+
+
 class VerticalProfile:
     """Climb-rate reference with a bounded rate of change, integrated into an altitude reference.
 
@@ -104,14 +121,15 @@ class HoverGuidance:
     A subclass gives the climb-rate command of its kind (:meth:`_climb_command`) and may add a
     touchdown (:meth:`_touch_ground`, :meth:`_lean_limit`)."""
 
-    def __init__(self, cfg: TakeoffGuidance | LandingGuidance, gravity: float, dt: float) -> None:
+    def __init__(self, cfg: TakeoffGuidance | LandingGuidance | HoverHoldGuidance, gravity: float, dt: float) -> None:
         self.cfg = cfg
         self.gravity = gravity
         self.dt = dt
-        self.hold_ne: tuple[float, float] | None = None
+        self.hold_ne: tuple[float, float] | None = getattr(cfg, "hold_position", None)  # None: latched
         self.heading = cfg.outer.heading_rad  # rad, where the belly faces (steered if heading_rate_rps > 0)
         self.upright = upright(self.heading)
         self.profile: VerticalProfile | None = None
+        self.h0: float | None = None  # m, the altitude at the first call
         self.motor_cut = False
 
     def _climb_command(self, h_ref: float) -> float:
@@ -125,6 +143,9 @@ class HoverGuidance:
         """Lean limit (rad) of the position hold at the measured altitude ``h`` (m)."""
         return self.cfg.outer.max_tilt_rad
 
+    def _move_hold(self) -> None:
+        """Move :attr:`hold_ne` before this step's position hold; hover alone keeps it."""
+
     def reference(self, t: float, p_ned: Vec3, v_ned: Vec3, e: Quat, Va: float, alpha: float) -> Reference:
         """Reference at time ``t`` (s) from the measured NED position/velocity; one call per step.
 
@@ -133,10 +154,13 @@ class HoverGuidance:
         cfg = self.cfg
         h = -p_ned[2]
         if self.profile is None:
-            self.hold_ne = (p_ned[0], p_ned[1])
+            if self.hold_ne is None:
+                self.hold_ne = (p_ned[0], p_ned[1])
+            self.h0 = h
             self.profile = VerticalProfile(h, -v_ned[2], cfg.climb_accel_mps2, self.dt)
         h_ref, climb = self.profile.advance(self._climb_command(self.profile.h))
         self._touch_ground(h)
+        self._move_hold()
         hold_n, hold_e = self.hold_ne
         p_err, v_err = (hold_n - p_ned[0], hold_e - p_ned[1]), (-v_ned[0], -v_ned[1])
         tilt = self._lean_limit(h)
@@ -153,11 +177,28 @@ class TakeoffHover(HoverGuidance):
     """Vertical climb to ``target_altitude_m`` over the latched start position."""
 
     def _climb_command(self, h_ref: float) -> float:
-        # toward the target, slowing so that the motion ends exactly there (v^2 = 2 a d)
         cfg = self.cfg
-        to_go = cfg.target_altitude_m - h_ref
-        speed = min(cfg.climb_rate_mps, math.sqrt(2.0 * cfg.climb_accel_mps2 * abs(to_go)))
-        return math.copysign(speed, to_go)
+        return climb_toward(cfg.target_altitude_m, h_ref, cfg.climb_rate_mps, cfg.climb_accel_mps2)
+
+
+class HoverHold(HoverGuidance):
+    """Hover at ``altitude_m`` (the start altitude if None) over a hold point that moves from
+    the latched start toward ``target`` at ``approach_speed_mps`` (stays if None)."""
+
+    def _climb_command(self, h_ref: float) -> float:
+        cfg = self.cfg
+        target = self.h0 if cfg.altitude_m is None else cfg.altitude_m
+        return climb_toward(target, h_ref, cfg.climb_rate_mps, cfg.climb_accel_mps2)
+
+    def _move_hold(self) -> None:
+        target = self.cfg.target
+        if target is None:
+            return
+        dn, de = target[0] - self.hold_ne[0], target[1] - self.hold_ne[1]
+        dist = math.hypot(dn, de)
+        step = self.cfg.approach_speed_mps * self.dt
+        self.hold_ne = tuple(target) if dist <= step else (self.hold_ne[0] + dn * step / dist,
+                                                           self.hold_ne[1] + de * step / dist)
 
 
 class LandingHover(HoverGuidance):
@@ -187,11 +228,26 @@ class LandingHover(HoverGuidance):
 class CruiseHoldGuidance:
     """Straight and level cruise: airspeed, start altitude and start heading held."""
 
-    def __init__(self, cfg: CruiseGuidance, gravity: float, dt: float) -> None:
+    def __init__(self, cfg: CruisePitchLoop, gravity: float, dt: float) -> None:
         self.cfg = cfg
+        self.gravity = gravity
         self.start: tuple[float, Vec3, float, float] | None = None  # t0, p0, h0, psi0
         self.pitch_gain = dt / (cfg.pitch_filter_s + dt)  # 1 = no filter
         self.pitch_offset: float | None = None  # rad, the low-passed offset
+
+    def pitch_reference(self, h_ref: float, h: float, hdot: float, Va: float, e: Quat, alpha: float) -> float:
+        """theta_ref (rad) of the longitudinal loop (config.CruisePitchLoop) at the measured
+        altitude ``h`` (m), climb rate ``hdot`` (m/s), airspeed ``Va`` (m/s), attitude and alpha."""
+        cfg = self.cfg
+        # altitude and speed share the pitch (a speed deficit lowers the nose: energy balance)
+        pitch_offset = cfg.kp_h * (h_ref - h) - cfg.kd_h * hdot - cfg.kp_Va * (cfg.airspeed_mps - Va)
+        pitch_offset = min(cfg.max_pitch_offset_rad, max(-cfg.max_pitch_offset_rad, pitch_offset))
+        if self.pitch_offset is None:
+            self.pitch_offset = pitch_offset
+        else:
+            self.pitch_offset += self.pitch_gain * (pitch_offset - self.pitch_offset)
+        theta_ref = cfg.theta_trim_rad + self.pitch_offset
+        return min(theta_ref, pitch_of(e) + cfg.max_alpha_rad - alpha)  # stall limiter
 
     def reference(self, t: float, p_ned: Vec3, v_ned: Vec3, e: Quat, Va: float, alpha: float) -> Reference:
         """Reference at time ``t`` (s) from the measured NED position/velocity, attitude, the
@@ -202,16 +258,7 @@ class CruiseHoldGuidance:
         if self.start is None:
             self.start = (t, p_ned, -p_ned[2], psi)
         t0, p0, h_ref, psi_ref = self.start
-        h, hdot = -p_ned[2], -v_ned[2]
-        # altitude and speed share the pitch (a speed deficit lowers the nose: energy balance)
-        pitch_offset = cfg.kp_h * (h_ref - h) - cfg.kd_h * hdot - cfg.kp_Va * (cfg.airspeed_mps - Va)
-        pitch_offset = min(cfg.max_pitch_offset_rad, max(-cfg.max_pitch_offset_rad, pitch_offset))
-        if self.pitch_offset is None:
-            self.pitch_offset = pitch_offset
-        else:
-            self.pitch_offset += self.pitch_gain * (pitch_offset - self.pitch_offset)
-        theta_ref = cfg.theta_trim_rad + self.pitch_offset
-        theta_ref = min(theta_ref, pitch_of(e) + cfg.max_alpha_rad - alpha)  # stall limiter
+        theta_ref = self.pitch_reference(h_ref, -p_ned[2], -v_ned[2], Va, e, alpha)
         phi_ref = min(cfg.max_bank_rad, max(-cfg.max_bank_rad, cfg.kp_psi * wrap_angle(psi_ref - psi)))
         e_ref = from_euler(phi_ref, theta_ref, psi_ref)
         vn, ve = cfg.airspeed_mps * math.cos(psi_ref), cfg.airspeed_mps * math.sin(psi_ref)
@@ -219,10 +266,90 @@ class CruiseHoldGuidance:
         return Reference(p_ref, (vn, ve, 0.0), e_ref, cfg.airspeed_mps, h_ref)
 
 
-GUIDANCE: dict[str, type[HoverGuidance] | type[CruiseHoldGuidance]] = {
+class RouteFollowing(CruiseHoldGuidance):
+    """Level flight along a waypoint route (config.RouteGuidance): the cruise's pitch loop at
+    the route's altitude, L1 lateral guidance on the path of route.py."""
+
+    def __init__(self, cfg: RouteGuidance, gravity: float, dt: float) -> None:
+        super().__init__(cfg, gravity, dt)
+        self.path = PathTracker(build_path(cfg.waypoints))
+
+    def reference(self, t: float, p_ned: Vec3, v_ned: Vec3, e: Quat, Va: float, alpha: float) -> Reference:
+        cfg = self.cfg
+        theta_ref = self.pitch_reference(cfg.altitude_m, -p_ned[2], -v_ned[2], Va, e, alpha)
+        point = self.path.update((p_ned[0], p_ned[1]))
+        ground = math.hypot(v_ned[0], v_ned[1])
+        chi = math.atan2(v_ned[1], v_ned[0])
+        # L1: eta between the velocity and the line to the reference point L1 ahead on the path
+        eta = wrap_angle(point.course - chi) - math.asin(max(-1.0, min(1.0, point.cross_track / cfg.l1_distance_m)))
+        eta = max(-math.pi / 2, min(math.pi / 2, eta))
+        accel = ground * ground * (point.curvature + 2.0 * math.sin(eta) / cfg.l1_distance_m)
+        phi_ref = max(-cfg.max_bank_rad, min(cfg.max_bank_rad, math.atan(accel / self.gravity)))
+        psi_ref = yaw_of(e) + max(-cfg.max_yaw_lead_rad, min(cfg.max_yaw_lead_rad, eta))
+        e_ref = from_euler(phi_ref, theta_ref, psi_ref)
+        vn, ve = cfg.airspeed_mps * math.cos(point.course), cfg.airspeed_mps * math.sin(point.course)
+        return Reference((*point.nearest, -cfg.altitude_m), (vn, ve, 0.0), e_ref, cfg.airspeed_mps, cfg.altitude_m)
+
+
+class PitchTransition:
+    """A timed pitch change at constant heading, wings level, holding the start altitude: the
+    front transition (hover -> level) and the back transition (level -> hover). The pitch
+    reference goes from ``theta0`` to ``theta1`` along a smoothstep over ``duration`` s; the
+    position reference is the vehicle's projection on the line along the heading through the
+    start (so its error is the cross-track), the speed reference ``Va_ref``."""
+
+    def __init__(self, gravity: float, dt: float) -> None:
+        self.start: tuple[float, Vec3, float] | None = None  # t0, p0, heading
+
+    def _latch(self, t: float, p_ned: Vec3, e: Quat) -> tuple[float, float, float, float, float]:
+        """(theta0, theta1, heading, duration, Va_ref) of this transition, latched at the start."""
+        raise NotImplementedError
+
+    def reference(self, t: float, p_ned: Vec3, v_ned: Vec3, e: Quat, Va: float, alpha: float) -> Reference:
+        if self.start is None:
+            self.start = (t, p_ned, *self._latch(t, p_ned, e))
+        t0, p0, theta0, theta1, heading, duration, Va_ref = self.start
+        theta = theta0 + (theta1 - theta0) * smoothstep((t - t0) / duration)
+        dn, de = math.cos(heading), math.sin(heading)
+        along = (p_ned[0] - p0[0]) * dn + (p_ned[1] - p0[1]) * de
+        speed = v_ned[0] * dn + v_ned[1] * de
+        return Reference((p0[0] + along * dn, p0[1] + along * de, p0[2]), (speed * dn, speed * de, 0.0),
+                         from_euler(0.0, theta, heading), Va_ref, -p0[2])
+
+
+class FrontTransition(PitchTransition):
+    """Hover -> level flight (config.FrontTransitionGuidance): 90 deg -> end_pitch_rad."""
+
+    def __init__(self, cfg: FrontTransitionGuidance, gravity: float, dt: float) -> None:
+        super().__init__(gravity, dt)
+        self.cfg = cfg
+
+    def _latch(self, t, p_ned, e):
+        cfg = self.cfg
+        return (math.pi / 2, cfg.end_pitch_rad, cfg.heading_rad, cfg.pitch_over_s, cfg.airspeed_mps)
+
+
+class BackTransition(PitchTransition):
+    """Level flight -> hover (config.BackTransitionGuidance): the latched pitch -> 90 deg +
+    brake_pitch_rad, at the latched heading."""
+
+    def __init__(self, cfg: BackTransitionGuidance, gravity: float, dt: float) -> None:
+        super().__init__(gravity, dt)
+        self.cfg = cfg
+
+    def _latch(self, t, p_ned, e):
+        cfg = self.cfg
+        return (pitch_of(e), math.pi / 2 + cfg.brake_pitch_rad, yaw_of(e), cfg.pitch_up_s, 0.0)
+
+
+GUIDANCE: dict[str, type[HoverGuidance] | type[CruiseHoldGuidance] | type[PitchTransition]] = {
     "takeoff": TakeoffHover,
     "landing": LandingHover,
+    "hover": HoverHold,
     "cruise": CruiseHoldGuidance,
+    "route": RouteFollowing,
+    "front_transition": FrontTransition,
+    "back_transition": BackTransition,
 }
 """Guidance class of each ``kind`` of the config's discriminated union (config.Guidance)."""
 

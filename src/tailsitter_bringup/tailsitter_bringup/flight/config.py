@@ -27,7 +27,7 @@ from tailsitter_sim.validation import error_lines
 from tailsitter_wnn_id.excitation import ExcitationConfig
 from tailsitter_wnn_id.factory import check_update_periods, identifier_configs
 
-PHASES = ("identification", "takeoff", "cruise", "landing")
+PHASES = ("identification", "takeoff", "cruise", "landing", "mission")
 
 
 class PhaseConfigError(ValueError):
@@ -144,7 +144,7 @@ class CriteriaConfig(StrictModel):
 class PhaseConfig(StrictModel):
     """One phase run: vehicle, sim, initial condition, identifiers, controller, criteria."""
 
-    phase: Literal["identification", "takeoff", "cruise", "landing"]
+    phase: Literal["identification", "takeoff", "cruise", "landing", "mission"]
     description: str
     preset: str = Field("default", description="the preset this configuration was resolved with")
     vehicle: str = Field(description="shipped vehicle name or path (tailsitter_sim.load_vehicle)")

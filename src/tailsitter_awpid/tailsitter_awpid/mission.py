@@ -1,0 +1,178 @@
+"""The VTOL mission's mode manager: take-off, front transition, route, back transition, hover
+back to the pad, landing, each mode flown by its own :class:`~.controller.Controller`.
+
+Modes (config.MissionGuidance, in flying order; config.MISSION_MODES):
+
+    takeoff -> front_transition -> fixed_wing -> back_transition -> hover -> landing
+    any mode's timeout, a transition's or the route's altitude loss -> abort (hover in place)
+
+A mode is a guidance (guidance.GUIDANCE: the take-off and landing of the single phases, the
+transitions, the route) with a channel set (gains and error composition: hover and level
+flight give the four PIDs different roles, docs/control.md). Each mode gets its own
+Controller, built when the mode is entered, so its guidance latches the state at the entry
+as in a single phase. The switch is bumpless: the new controller's PIDs start from the
+command that flew until then, with their error history restarted from the next error (no
+proportional or derivative kick).
+
+The exit conditions are checked after the step's command: a mode entered at step k flies from
+step k + 1, and its ``mode:<name>`` event is reported with step k + 1, the first step it
+flies. An abort also reports ``abort:<reason>``. :class:`MissionOutput` carries the mode each
+step flew in.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from collections.abc import Mapping
+
+import numpy as np
+
+from .attitude import rotate
+from .config import ControllerConfig, MissionGuidance
+from .controller import Controller
+
+ABORT = "abort"
+ABORT_MODE_NAME = "hover"  # what an abort flies: hover holding the abort position
+MODE_EVENT, ABORT_EVENT = "mode:", "abort:"
+
+
+@dataclass(frozen=True)
+class MissionOutput:
+    """A :class:`~.controller.ControllerOutput` plus ``mode``, the mode this step flew in."""
+
+    command: np.ndarray
+    reference: np.ndarray
+    gains: np.ndarray
+    errors: np.ndarray
+    events: tuple[str, ...] = ()
+    signals: Mapping[str, float] = field(default_factory=dict)
+    mode: str = ""
+
+
+def mode_name(key: str) -> str:
+    """The published name of mode ``key`` (config.MISSION_MODES): ``abort`` flies as hover."""
+    return ABORT_MODE_NAME if key == ABORT else key
+
+
+def handover(controller: Controller, command: np.ndarray) -> None:
+    """Bumpless transfer: the PIDs' output and memory at ``command`` (4,), their error history
+    restarted from the next error (e(k-1) = e(k-2) = e(k): no kick)."""
+    pid = controller.pid
+    pid.u[:] = np.clip(command, pid.u_min, pid.u_max)
+    pid.m[:] = pid.u
+    pid.e1 = pid.e2 = None
+    pid.zero_history[:] = False
+
+
+class MissionController:
+    """The mission's command source: ``step(t, x13, sensitivity, air_data)`` like Controller's,
+    returning :class:`MissionOutput`. ``config.guidance`` is a config.MissionGuidance."""
+
+    def __init__(self, config: ControllerConfig, initial_command: np.ndarray) -> None:
+        if not isinstance(config.guidance, MissionGuidance):
+            raise ValueError("MissionController: controller.guidance.kind must be 'mission'")
+        self.config = config
+        self.mission: MissionGuidance = config.guidance
+        self.pad = (self.mission.pad.pn, self.mission.pad.pe)
+        self.key = ""  # the mode flying (config.MISSION_MODES)
+        self.controller: Controller | None = None
+        self._pending: list[str] = []  # events of the next step
+        self._enter("takeoff", np.asarray(initial_command, dtype=float), first=True)
+        fw = self.mission.fixed_wing.guidance
+        self.back_transition_distance_m = self.mission.back_transition.distance_m(fw.airspeed_mps)
+
+    @property
+    def mode(self) -> str:
+        return mode_name(self.key)
+
+    def _mode_config(self, key: str) -> ControllerConfig:
+        mode = self.mission.modes()[key]
+        guidance = mode.guidance
+        if key == "hover":
+            guidance = guidance.model_copy(update={"target": self.pad})
+        elif key == "landing":
+            guidance = guidance.model_copy(update={"hold_position": self.pad})
+        elif key == ABORT:
+            guidance = guidance.model_copy(update={"target": None})
+        return self.config.model_copy(update={"guidance": guidance, "channels": self.config.channels_named(mode.channels),
+                                              "channel_sets": {}})
+
+    def _enter(self, key: str, command: np.ndarray, first: bool = False) -> None:
+        self.controller = Controller(self._mode_config(key), command)
+        if not first:
+            handover(self.controller, command)
+        self.key = key
+        self._t0: float | None = None  # s, the first step in the mode
+        self._h0: float | None = None  # m, the altitude at that step
+        self._settled_since: float | None = None
+        self._pending.append(MODE_EVENT + mode_name(key))
+
+    def _abort(self, reason: str, command: np.ndarray) -> None:
+        self._pending.append(ABORT_EVENT + reason)
+        self._enter(ABORT, command)
+
+    def _settled(self, t: float, ok: bool, settle_s: float) -> bool:
+        """``ok`` has held for settle_s (s) up to ``t``."""
+        if not ok:
+            self._settled_since = None
+            return False
+        if self._settled_since is None:
+            self._settled_since = t
+        return t - self._settled_since >= settle_s - 1e-9
+
+    def _next(self, t: float, p_ned, v_ned, Va: float) -> tuple[str | None, str | None]:
+        """(next mode, abort reason) after this step; (None, None) to stay."""
+        m, key = self.mission, self.key
+        elapsed, h = t - self._t0, -p_ned[2]
+        speed = math.sqrt(v_ned[0] ** 2 + v_ned[1] ** 2 + v_ned[2] ** 2)
+        ground_speed = math.hypot(v_ned[0], v_ned[1])
+        if key in (ABORT,) or (key == "landing" and self.controller._motor_cut):
+            return None, None
+        mode = m.modes()[key]
+        if elapsed >= mode.timeout_s - 1e-9 and key != "back_transition":
+            return ABORT, f"{key}_timeout"
+        if key == "takeoff":
+            ok = (abs(h - mode.guidance.target_altitude_m) <= mode.altitude_tolerance_m
+                  and speed <= mode.speed_tolerance_mps)
+            return ("front_transition" if self._settled(t, ok, mode.settle_s) else None), None
+        if key == "front_transition":
+            if h < self._h0 - mode.max_altitude_loss_m:
+                return ABORT, "front_transition_altitude_loss"
+            done = elapsed >= mode.guidance.pitch_over_s - 1e-9 and Va >= mode.transition_airspeed_mps
+            return ("fixed_wing" if done else None), None
+        if key == "fixed_wing":
+            if h < mode.guidance.altitude_m - mode.max_altitude_loss_m:
+                return ABORT, "fixed_wing_altitude_loss"
+            path = self.controller.guidance.path
+            last = path.index == len(path.segments) - 1
+            return ("back_transition" if last and path.to_go_m <= self.back_transition_distance_m else None), None
+        if key == "back_transition":
+            if h < self._h0 - mode.max_altitude_loss_m:
+                return ABORT, "back_transition_altitude_loss"
+            slow = elapsed >= mode.guidance.pitch_up_s - 1e-9 and ground_speed <= mode.exit_ground_speed_mps
+            return ("hover" if slow or elapsed >= mode.duration_s - 1e-9 else None), None
+        if key == "hover":
+            near = math.hypot(p_ned[0] - self.pad[0], p_ned[1] - self.pad[1]) <= mode.capture_radius_m
+            ok = near and speed <= mode.speed_tolerance_mps
+            return ("landing" if self._settled(t, ok, mode.settle_s) else None), None
+        return None, None
+
+    def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray, air_data: np.ndarray) -> MissionOutput:
+        """u(k) from the active mode's controller (Controller.step's arguments), then the
+        mode's exit conditions on the measured state."""
+        events, self._pending = self._pending, []
+        flying = self.mode
+        out = self.controller.step(t, x13, sensitivity, air_data)
+        events.extend(out.events)
+        e = x13[6:10] / np.linalg.norm(x13[6:10])
+        p_ned = (float(x13[0]), float(x13[1]), float(x13[2]))
+        v_ned = rotate(tuple(e.tolist()), tuple(x13[3:6].tolist()))
+        if self._t0 is None:
+            self._t0, self._h0 = t, -p_ned[2]
+        Va = float(np.linalg.norm(x13[3:6])) + self.controller.airspeed.wind_along  # the filtered Va it flew on
+        key, reason = self._next(t, p_ned, v_ned, Va)
+        if reason is not None:
+            self._abort(reason, out.command)
+        elif key is not None:
+            self._enter(key, out.command)
+        return MissionOutput(out.command, out.reference, out.gains, out.errors, tuple(events), out.signals, flying)

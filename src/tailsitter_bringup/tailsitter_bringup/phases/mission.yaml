@@ -1,0 +1,250 @@
+# The full VTOL mission: vertical take-off from the pad to 10 m, front transition heading
+# north, a waypoint route in level flight (a 180 m leg north, a 180+ deg turn at the bank
+# limit, the leg back to the pad), back transition before the pad, hover back over it,
+# descent and touchdown on it. The paper flies take-off, cruise and landing separately and
+# leaves the transitions for future work (section 5); the modes and their conditions follow
+# PX4's tail-sitter VTOL (docs/control.md, "The mission"). Units: m, m/s, rad, rad/s, s;
+# throttle 0..1. Gains are the per-sample gains of eq 32.
+phase: mission
+description: Take off, transition, fly the route, transition back and land on the pad
+vehicle: vbat
+sim:
+  rate_hz: 100.0
+initial_state:           # standing on the pad at the origin (Table 1's take-off state)
+  pn: 0.0
+  pe: 0.0
+  pd: 0.0
+  u: 0.0
+  v: 0.0
+  w: 0.0
+  p: 0.0
+  q: 0.0
+  r: 0.0
+  phi: 0.0
+  theta: 1.5707963267948966   # pi/2: standing on the tail, body x up
+  psi: 0.0
+  notes: Table 1's take-off state; pd = 0 is the ground, the pad is at the origin.
+initial_command: trim_hover
+identifiers:
+  drive: wnn
+  run:
+    wnn: {}
+controller:
+  dt_s: 0.01
+  airspeed_filter_s: 0.02   # s, wind-along-path low-pass of the pitot airspeed (docs/control.md)
+  sensitivity_clip: 10.0
+  guidance:
+    kind: mission
+    pad: {pn: 0.0, pe: 0.0, h_m: 0.0}
+    takeoff:
+      channels: default         # the hover set (controller.channels, as takeoff.yaml)
+      timeout_s: 40.0
+      altitude_tolerance_m: 0.3
+      speed_tolerance_mps: 0.3
+      settle_s: 2.0
+      guidance:
+        kind: takeoff
+        target_altitude_m: 10.0
+        climb_rate_mps: 1.0
+        climb_accel_mps2: 0.5
+        outer: {kp_pos: 4.0, kd_pos: 3.5, max_tilt_rad: 0.15, heading_rad: 0.0}
+    front_transition:
+      channels: transition
+      timeout_s: 10.0             # s, PX4 VT_TRANS_TIMEOUT-like: then back to hover, mission failed
+      transition_airspeed_mps: 6.5   # m/s, PX4 VT_ARSP_TRANS-like (stall 5.3 m/s)
+      max_altitude_loss_m: 3.0    # m below the start: quad-chute
+      guidance:
+        kind: front_transition
+        pitch_over_s: 5.0         # s, PX4 VT_F_TRANS_DUR-like
+        end_pitch_rad: 0.15
+        heading_rad: 0.0          # north, where the belly faced in the hover
+        airspeed_mps: 7.2
+    fixed_wing:
+      channels: fixed_wing
+      timeout_s: 120.0
+      max_altitude_loss_m: 3.0
+      guidance:
+        kind: route
+        altitude_m: 10.0
+        airspeed_mps: 7.2
+        theta_trim_rad: 0.02419
+        kp_h: 0.3
+        kd_h: 0.15
+        kp_Va: 0.15
+        max_pitch_offset_rad: 0.3
+        pitch_filter_s: 0.2
+        max_alpha_rad: 0.12
+        l1_distance_m: 20.0
+        max_bank_rad: 0.35        # 0.35 rad: tightest turn V^2 / (g tan 0.35) = 14.4 m at 7.2 m/s
+        max_yaw_lead_rad: 0.2
+        waypoints:
+          - {pn: 0.0, pe: 0.0}
+          - {pn: 180.0, pe: 0.0, turn_radius_m: 30.0}
+          - {pn: 180.0, pe: 80.0, turn_radius_m: 30.0}
+          - {pn: 0.0, pe: 0.0}   # the pad: the back transition starts before it
+    back_transition:
+      channels: transition
+      timeout_s: 20.0             # not used: duration_s ends the back transition
+      deceleration_mps2: 2.0
+      margin_m: 5.0
+      exit_ground_speed_mps: 1.0
+      duration_s: 8.0             # s, PX4 VT_B_TRANS_DUR-like
+      max_altitude_loss_m: 3.0
+      guidance:
+        kind: back_transition
+        pitch_up_s: 3.0
+        brake_pitch_rad: 0.2
+    hover:
+      channels: default
+      timeout_s: 40.0
+      capture_radius_m: 0.3
+      speed_tolerance_mps: 0.2
+      settle_s: 2.0
+      guidance:
+        kind: hover
+        approach_speed_mps: 1.5
+        climb_rate_mps: 1.0
+        climb_accel_mps2: 0.5
+        outer: {kp_pos: 4.0, kd_pos: 3.5, max_tilt_rad: 0.3, heading_rad: 0.0, heading_rate_rps: 1.0}
+    landing:
+      channels: default
+      timeout_s: 60.0
+      guidance:
+        kind: landing
+        descent_rate_mps: 0.5
+        flare_altitude_m: 3.0
+        touchdown_rate_mps: 0.3
+        climb_accel_mps2: 3.0
+        motor_cut_altitude_m: 0.0
+        motor_cut_confirm_steps: 5
+        upright_altitude_m: 0.3
+        upright_max_tilt_rad: 0.1
+        outer: {kp_pos: 6.0, kd_pos: 4.5, max_tilt_rad: 0.5, heading_rad: 0.0, heading_rate_rps: 1.0, heading_steer_accel_mps2: 0.5}
+    abort:
+      channels: default
+      guidance:
+        kind: hover
+        approach_speed_mps: 1.0
+        climb_rate_mps: 1.0
+        climb_accel_mps2: 0.5
+        outer: {kp_pos: 4.0, kd_pos: 3.5, max_tilt_rad: 0.3, heading_rad: 0.0, heading_rate_rps: 1.0}
+  channels:                # the hover set: takeoff.yaml's
+    delta_a:               # u1: rotation about body x = about the vertical in hover (heading)
+      error: {phi: 1.0, p: 0.2}
+      gains: {kp: 1.1, ki: 0.011, kd: 0.0}
+      learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
+      gain_min: {kp: 0.55, ki: 0.0055, kd: 0.0}
+      gain_max: {kp: 1.65, ki: 0.0165, kd: 0.05}
+      limits: [-0.4, 0.4]
+      sensitivity_output: p
+      sensitivity_sign: 1
+    delta_e:               # u2: rotation about body y (east): tilts the thrust north/south
+      error: {theta: 1.0, q: 0.133}
+      gains: {kp: -2.0, ki: -0.02, kd: 0.0}
+      learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
+      gain_min: {kp: -3.0, ki: -0.03, kd: -0.05}
+      gain_max: {kp: -1.0, ki: -0.01, kd: 0.0}
+      limits: [-0.4, 0.4]
+      sensitivity_output: q
+      sensitivity_sign: 1
+    delta_t:               # u3: thrust along body x = up: altitude and climb rate
+      error: {h: 1.0, u: 0.45}
+      gains: {kp: 0.6, ki: 0.003, kd: 0.0}
+      learning_rates: {kp: 0.1, ki: 0.001, kd: 0.001}
+      gain_min: {kp: 0.3, ki: 0.0015, kd: 0.0}
+      gain_max: {kp: 0.9, ki: 0.006, kd: 0.05}
+      limits: [0.0, 1.0]
+      sensitivity_output: u
+      sensitivity_sign: 1
+    delta_r:               # u4: rotation about body z (north in hover): tilts the thrust east/west
+      error: {psi: 1.0, r: 0.2}
+      gains: {kp: -4.5, ki: -0.045, kd: 0.0}
+      learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
+      gain_min: {kp: -6.0, ki: -0.06, kd: -0.05}
+      gain_max: {kp: -2.0, ki: -0.02, kd: 0.0}
+      limits: [-0.4, 0.4]
+      sensitivity_output: r
+      sensitivity_sign: 1
+  channel_sets:
+    transition:            # hover attitude gains; the throttle holds the altitude by the climb rate hdot
+      delta_a:               # u1: rotation about body x = about the vertical in hover (heading)
+        error: {phi: 1.0, p: 0.2}
+        gains: {kp: 1.1, ki: 0.011, kd: 0.0}
+        learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
+        gain_min: {kp: 0.55, ki: 0.0055, kd: 0.0}
+        gain_max: {kp: 1.65, ki: 0.0165, kd: 0.05}
+        limits: [-0.4, 0.4]
+        sensitivity_output: p
+        sensitivity_sign: 1
+      delta_e:               # u2: rotation about body y (east): tilts the thrust north/south
+        error: {theta: 1.0, q: 0.133}
+        gains: {kp: -2.0, ki: -0.02, kd: 0.0}
+        learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
+        gain_min: {kp: -3.0, ki: -0.03, kd: -0.05}
+        gain_max: {kp: -1.0, ki: -0.01, kd: 0.0}
+        limits: [-0.4, 0.4]
+        sensitivity_output: q
+        sensitivity_sign: 1
+      delta_t:               # u3: thrust along body x = up: altitude and climb rate
+        error: {h: 1.0, hdot: 0.45}
+        gains: {kp: 0.6, ki: 0.003, kd: 0.0}
+        learning_rates: {kp: 0.1, ki: 0.001, kd: 0.001}
+        gain_min: {kp: 0.3, ki: 0.0015, kd: 0.0}
+        gain_max: {kp: 0.9, ki: 0.006, kd: 0.05}
+        limits: [0.0, 1.0]
+        sensitivity_output: u
+        sensitivity_sign: 1
+      delta_r:               # u4: rotation about body z (north in hover): tilts the thrust east/west
+        error: {psi: 1.0, r: 0.2}
+        gains: {kp: -4.5, ki: -0.045, kd: 0.0}
+        learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
+        gain_min: {kp: -6.0, ki: -0.06, kd: -0.05}
+        gain_max: {kp: -2.0, ki: -0.02, kd: 0.0}
+        limits: [-0.4, 0.4]
+        sensitivity_output: r
+        sensitivity_sign: 1
+    fixed_wing:            # cruise.yaml's
+      delta_a:               # u1: roll
+        error: {phi: 1.0, p: 0.2}
+        gains: {kp: 1.1, ki: 0.011, kd: 0.0}
+        learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
+        gain_min: {kp: 0.55, ki: 0.0055, kd: 0.0}
+        gain_max: {kp: 1.65, ki: 0.0165, kd: 0.05}
+        limits: [-0.4, 0.4]
+        sensitivity_output: p
+        sensitivity_sign: 1
+      delta_e:               # u2: pitch (reference from the altitude loop); stiff against the gusts' alpha
+        error: {theta: 1.0, q: 0.03}   # the airframe damps pitch itself (M_q = -19.5 /s): zeta 0.8 with this
+        gains: {kp: -5.0, ki: -0.05, kd: 0.0}
+        learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
+        gain_min: {kp: -7.5, ki: -0.075, kd: -0.05}
+        gain_max: {kp: -2.5, ki: -0.025, kd: 0.0}
+        limits: [-0.4, 0.4]
+        sensitivity_output: q
+        sensitivity_sign: 1
+      delta_t:               # u3: airspeed, plus some altitude (total energy: a sink adds thrust, not only pitch)
+        error: {Va: 1.0, h: 0.4}
+        gains: {kp: 2.0, ki: 0.02, kd: 0.0}
+        learning_rates: {kp: 0.1, ki: 0.001, kd: 0.001}
+        gain_min: {kp: 1.0, ki: 0.01, kd: 0.0}
+        gain_max: {kp: 3.0, ki: 0.03, kd: 0.05}
+        limits: [0.0, 1.0]
+        sensitivity_output: u
+        sensitivity_sign: 1
+        windup_memory_s: 0.5   # s: the throttle touches 0 in gusts; a clipped memory would bias Va high (too fast)
+      delta_r:               # u4: yaw (heading), stiff against the sideslip gusts' weathercocking
+        error: {psi: 1.0, r: 0.25}
+        gains: {kp: -3.5, ki: -0.035, kd: 0.0}
+        learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}
+        gain_min: {kp: -5.25, ki: -0.0525, kd: -0.05}
+        gain_max: {kp: -1.75, ki: -0.0175, kd: 0.0}
+        limits: [-0.4, 0.4]
+        sensitivity_output: r
+        sensitivity_sign: 1
+duration_s: 160.0
+criteria:
+  identification_warmup_s: 2.0
+  touchdown_vertical_speed: {threshold: 0.5}
+  touchdown_tilt: {threshold: 10.0}
+deviations:
+  - "The paper has no mission: it flies take-off, cruise and landing separately and leaves the transitions for future work."
