@@ -237,12 +237,12 @@ class FrontTransitionGuidance(StrictModel):
     pitch_over_s: float = Field(gt=0, description="s, duration of the pitch-over")
     end_pitch_rad: float = Field(gt=-0.5, lt=1.5, description="rad, pitch at the end of the pitch-over")
     heading_rad: float = Field(description="rad, course of the transition (NED, 0 = north)")
-    airspeed_mps: float = Field(gt=0, description="m/s, the transition airspeed (the speed reference)")
 
 
 class BackTransitionGuidance(StrictModel):
     """Level flight -> hover: the pitch reference rises from the latched pitch to
-    90 deg + brake_pitch_rad over pitch_up_s (a smoothstep; beyond 90 deg the thrust brakes),
+    90 deg + brake_pitch_rad over pitch_up_s (a smoothstep 3 x^2 - 2 x^3 of the time fraction
+    x: no rate step at either end; beyond 90 deg the thrust brakes),
     heading latched, altitude reference the start altitude (the throttle holds it)."""
 
     kind: Literal["back_transition"]
@@ -307,12 +307,15 @@ class TakeoffMode(Mode):
 
 
 class FrontTransitionMode(Mode):
-    """Done once the pitch-over is over and the (filtered) airspeed >= transition_airspeed_mps;
+    """Done once min_duration_s (PX4 VT_TRANS_MIN_TM-like) have passed, the (filtered)
+    airspeed >= transition_airspeed_mps and the wing flies (the vane's alpha <= max_alpha_rad);
     aborts (back to hover) at timeout_s (PX4 VT_TRANS_TIMEOUT) or once the altitude is
     max_altitude_loss_m below the start (quad-chute)."""
 
     guidance: FrontTransitionGuidance
     transition_airspeed_mps: float = Field(gt=0)
+    min_duration_s: float = Field(ge=0)
+    max_alpha_rad: float = Field(gt=0)
     max_altitude_loss_m: float = Field(gt=0)
 
 

@@ -296,25 +296,30 @@ class PitchTransition:
     front transition (hover -> level) and the back transition (level -> hover). The pitch
     reference goes from ``theta0`` to ``theta1`` along a smoothstep over ``duration`` s; the
     position reference is the vehicle's projection on the line along the heading through the
-    start (so its error is the cross-track), the speed reference ``Va_ref``."""
+    start (so its error is the cross-track); no speed is tracked (the speed reference is the
+    measured airspeed): the throttle holds the altitude."""
 
     def __init__(self, gravity: float, dt: float) -> None:
         self.start: tuple[float, Vec3, float] | None = None  # t0, p0, heading
 
-    def _latch(self, t: float, p_ned: Vec3, e: Quat) -> tuple[float, float, float, float, float]:
-        """(theta0, theta1, heading, duration, Va_ref) of this transition, latched at the start."""
+    def _latch(self, t: float, p_ned: Vec3, e: Quat) -> tuple[float, float, float, float]:
+        """(theta0, theta1, heading, duration) of this transition, latched at the start."""
         raise NotImplementedError
+
+    def _shape(self, x: float) -> float:
+        """The schedule's progress (0..1) at the time fraction ``x``: a smoothstep by default."""
+        return smoothstep(x)
 
     def reference(self, t: float, p_ned: Vec3, v_ned: Vec3, e: Quat, Va: float, alpha: float) -> Reference:
         if self.start is None:
             self.start = (t, p_ned, *self._latch(t, p_ned, e))
-        t0, p0, theta0, theta1, heading, duration, Va_ref = self.start
-        theta = theta0 + (theta1 - theta0) * smoothstep((t - t0) / duration)
+        t0, p0, theta0, theta1, heading, duration = self.start
+        theta = theta0 + (theta1 - theta0) * self._shape((t - t0) / duration)
         dn, de = math.cos(heading), math.sin(heading)
         along = (p_ned[0] - p0[0]) * dn + (p_ned[1] - p0[1]) * de
         speed = v_ned[0] * dn + v_ned[1] * de
         return Reference((p0[0] + along * dn, p0[1] + along * de, p0[2]), (speed * dn, speed * de, 0.0),
-                         from_euler(0.0, theta, heading), Va_ref, -p0[2])
+                         from_euler(0.0, theta, heading), Va, -p0[2])
 
 
 class FrontTransition(PitchTransition):
@@ -326,7 +331,13 @@ class FrontTransition(PitchTransition):
 
     def _latch(self, t, p_ned, e):
         cfg = self.cfg
-        return (math.pi / 2, cfg.end_pitch_rad, cfg.heading_rad, cfg.pitch_over_s, cfg.airspeed_mps)
+        return (math.pi / 2, cfg.end_pitch_rad, cfg.heading_rad, cfg.pitch_over_s)
+
+    def _shape(self, x: float) -> float:
+        # ease-in x^2: slow while the thrust still carries the weight near the vertical, fastest
+        # at the end, where the thrust's forward part accelerates at about g until the wing flies
+        x = min(1.0, max(0.0, x))
+        return x * x
 
 
 class BackTransition(PitchTransition):
@@ -339,7 +350,7 @@ class BackTransition(PitchTransition):
 
     def _latch(self, t, p_ned, e):
         cfg = self.cfg
-        return (pitch_of(e), math.pi / 2 + cfg.brake_pitch_rad, yaw_of(e), cfg.pitch_up_s, 0.0)
+        return (pitch_of(e), math.pi / 2 + cfg.brake_pitch_rad, yaw_of(e), cfg.pitch_up_s)
 
 
 GUIDANCE: dict[str, type[HoverGuidance] | type[CruiseHoldGuidance] | type[PitchTransition]] = {

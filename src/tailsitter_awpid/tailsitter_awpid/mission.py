@@ -120,7 +120,7 @@ class MissionController:
             self._settled_since = t
         return t - self._settled_since >= settle_s - 1e-9
 
-    def _next(self, t: float, p_ned, v_ned, Va: float) -> tuple[str | None, str | None]:
+    def _next(self, t: float, p_ned, v_ned, Va: float, alpha: float) -> tuple[str | None, str | None]:
         """(next mode, abort reason) after this step; (None, None) to stay."""
         m, key = self.mission, self.key
         elapsed, h = t - self._t0, -p_ned[2]
@@ -138,7 +138,8 @@ class MissionController:
         if key == "front_transition":
             if h < self._h0 - mode.max_altitude_loss_m:
                 return ABORT, "front_transition_altitude_loss"
-            done = elapsed >= mode.guidance.pitch_over_s - 1e-9 and Va >= mode.transition_airspeed_mps
+            done = (elapsed >= mode.min_duration_s - 1e-9 and Va >= mode.transition_airspeed_mps
+                    and alpha <= mode.max_alpha_rad)
             return ("fixed_wing" if done else None), None
         if key == "fixed_wing":
             if h < mode.guidance.altitude_m - mode.max_altitude_loss_m:
@@ -170,7 +171,7 @@ class MissionController:
         if self._t0 is None:
             self._t0, self._h0 = t, -p_ned[2]
         Va = float(np.linalg.norm(x13[3:6])) + self.controller.airspeed.wind_along  # the filtered Va it flew on
-        key, reason = self._next(t, p_ned, v_ned, Va)
+        key, reason = self._next(t, p_ned, v_ned, Va, float(air_data[1]))
         if reason is not None:
             self._abort(reason, out.command)
         elif key is not None:

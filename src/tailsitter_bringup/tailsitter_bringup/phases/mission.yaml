@@ -51,14 +51,15 @@ controller:
     front_transition:
       channels: transition
       timeout_s: 10.0             # s, PX4 VT_TRANS_TIMEOUT-like: then back to hover, mission failed
-      transition_airspeed_mps: 6.5   # m/s, PX4 VT_ARSP_TRANS-like (stall 5.3 m/s)
+      transition_airspeed_mps: 7.0   # m/s, PX4 VT_ARSP_TRANS-like (stall 5.3 m/s)
       max_altitude_loss_m: 3.0    # m below the start: quad-chute
+      min_duration_s: 2.0         # s, PX4 VT_TRANS_MIN_TM-like
+      max_alpha_rad: 0.12         # ... and the wing flies: the vane's alpha at most the cruise's stall limit
       guidance:
         kind: front_transition
-        pitch_over_s: 5.0         # s, PX4 VT_F_TRANS_DUR-like
+        pitch_over_s: 6.0         # s, PX4 VT_F_TRANS_DUR-like
         end_pitch_rad: 0.15
         heading_rad: 0.0          # north, where the belly faced in the hover
-        airspeed_mps: 7.2
     fixed_wing:
       channels: fixed_wing
       timeout_s: 120.0
@@ -85,8 +86,8 @@ controller:
     back_transition:
       channels: transition
       timeout_s: 20.0             # not used: duration_s ends the back transition
-      deceleration_mps2: 2.0
-      margin_m: 5.0
+      deceleration_mps2: 1.0
+      margin_m: 0.0
       exit_ground_speed_mps: 1.0
       duration_s: 8.0             # s, PX4 VT_B_TRANS_DUR-like
       max_altitude_loss_m: 3.0
@@ -241,7 +242,7 @@ controller:
         limits: [-0.4, 0.4]
         sensitivity_output: r
         sensitivity_sign: 1
-duration_s: 160.0
+duration_s: 125.0
 criteria:
   identification_warmup_s: 2.0
   touchdown_vertical_speed: {threshold: 0.5}
