@@ -16,7 +16,8 @@ proportional or derivative kick).
 
 The exit conditions are checked after the step's command: a mode entered at step k flies from
 step k + 1, and its ``mode:<name>`` event is reported with step k + 1, the first step it
-flies. An abort also reports ``abort:<reason>``. :class:`MissionOutput` carries the mode each
+flies. An abort also reports ``abort:<reason>``; in fixed-wing flight ``segment:<kind><i>``
+marks the step from which the route's segment i (``line`` or ``arc``, route.py) is followed. :class:`MissionOutput` carries the mode each
 step flew in.
 """
 from __future__ import annotations
@@ -33,7 +34,7 @@ from .controller import Controller
 
 ABORT = "abort"
 ABORT_MODE_NAME = "hover"  # what an abort flies: hover holding the abort position
-MODE_EVENT, ABORT_EVENT = "mode:", "abort:"
+MODE_EVENT, ABORT_EVENT, SEGMENT_EVENT = "mode:", "abort:", "segment:"
 
 
 @dataclass(frozen=True)
@@ -105,6 +106,7 @@ class MissionController:
         self._t0: float | None = None  # s, the first step in the mode
         self._h0: float | None = None  # m, the altitude at that step
         self._settled_since: float | None = None
+        self._segment: int | None = None  # the route segment followed (fixed_wing)
         self._pending.append(MODE_EVENT + mode_name(key))
 
     def _abort(self, reason: str, command: np.ndarray) -> None:
@@ -165,6 +167,10 @@ class MissionController:
         flying = self.mode
         out = self.controller.step(t, x13, sensitivity, air_data)
         events.extend(out.events)
+        if self.key == "fixed_wing" and self.controller.guidance.path.index != self._segment:
+            path = self.controller.guidance.path
+            self._segment = path.index
+            events.append(f"{SEGMENT_EVENT}{path.segment.kind}{path.index}")
         e = x13[6:10] / np.linalg.norm(x13[6:10])
         p_ned = (float(x13[0]), float(x13[1]), float(x13[2]))
         v_ned = rotate(tuple(e.tolist()), tuple(x13[3:6].tolist()))

@@ -124,10 +124,11 @@ def summary_table(metrics: dict) -> str:
     lines = [f"phase {metrics['phase']} ({metrics['backend']}, seed {metrics['seed']}): "
              f"{metrics['verdict'].upper()}   {metrics['steps']} steps, "
              f"{metrics['sim_time_s']:.2f} s sim in {metrics['wall_time_s']:.2f} s wall", "",
-             f"{'criterion':28s} {'value':>10s} {'threshold':>10s} {'unit':6s} result"]
+             f"{'criterion':30s} {'value':>10s} {'threshold':>10s} {'unit':6s} result"]
     for c in metrics["criteria"]:
         value = "n/a" if c["value"] is None else f"{c['value']:.4g}"
-        lines.append(f"{c['name']:28s} {value:>10s} {c['threshold']:>10.4g} {c['unit']:6s} "
+        bound = "> " if c.get("bound") == "lower" else ""  # a lower bound, else value < threshold
+        lines.append(f"{c['name']:30s} {value:>10s} {bound + format(c['threshold'], '.4g'):>10s} {c['unit']:6s} "
                      f"{'pass' if c['passed'] else 'FAIL'}")
     if metrics["tracking_rms"]:
         lines += ["", f"{'tracking RMS':14s} {'value':>10s} {'paper T7':>10s}"]

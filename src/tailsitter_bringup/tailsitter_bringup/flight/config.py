@@ -118,6 +118,18 @@ class RMSCriterion(Criterion):
     settle_s: float = Field(0.0, ge=0)
 
 
+class MinimumCriterion(StrictModel):
+    """Passed when the criterion's value is above ``minimum`` (a lower bound)."""
+
+    minimum: float
+
+
+class LegCriterion(Criterion):
+    """Over the route's straight legs, from settle_s after each leg's start."""
+
+    settle_s: float = Field(0.0, ge=0)
+
+
 class CriteriaConfig(StrictModel):
     """The success criteria of a phase (each optional; metrics.CRITERIA computes them)."""
 
@@ -133,11 +145,19 @@ class CriteriaConfig(StrictModel):
     touchdown_vertical_speed: Criterion | None = None
     touchdown_tilt: Criterion | None = None
     bounce_height: Criterion | None = None
+    front_transition_altitude_loss: Criterion | None = None
+    back_transition_altitude_loss: Criterion | None = None
+    transition_min_height: MinimumCriterion | None = None
+    front_transition_duration: Criterion | None = None
+    back_transition_duration: Criterion | None = None
+    leg_cross_track_rms: LegCriterion | None = None
+    landing_distance_from_pad: Criterion | None = None
+    no_abort: Criterion | None = None
 
-    def items(self) -> Iterator[tuple[str, Criterion]]:
+    def items(self) -> Iterator[tuple[str, Criterion | MinimumCriterion]]:
         for name in type(self).model_fields:
             spec = getattr(self, name)
-            if isinstance(spec, Criterion):
+            if isinstance(spec, (Criterion, MinimumCriterion)):
                 yield name, spec
 
 

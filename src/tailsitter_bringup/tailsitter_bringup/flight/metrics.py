@@ -22,7 +22,7 @@ from tailsitter_awpid.attitude import attitude_error
 from tailsitter_sim.frames import STATE_NAMES, rotation_body_to_ned, state12_from_x13
 from tailsitter_wnn_id.evaluation import PAPER_TABLE7, rms_after_warmup  # the one copy of Table 7
 
-from .config import CriteriaConfig
+from .config import CriteriaConfig, MinimumCriterion
 from .signals import SIGNALS
 
 
@@ -166,6 +166,76 @@ def _bounce(rec: FlightRecord, c) -> float:
     return float("inf") if k is None else float(np.max(-rec.x_true[k:, 2])) + 0.0  # no "-0.0"
 
 
+MODE_EVENT, ABORT_EVENT, SEGMENT_EVENT = "mode:", "abort:", "segment:"
+"""Event prefixes of a mission (tailsitter_awpid.mission): the mode (segment of the route)
+flown from that step on, and an abort with its reason."""
+
+
+def intervals(rec: FlightRecord, prefix: str) -> list[tuple[str, int, int]]:
+    """(name, first step, end step) of each interval that a ``prefix<name>`` event starts
+    (a mission's modes or route segments); the last runs to the end of the record."""
+    starts = [(name[len(prefix):], int(np.searchsorted(rec.t, t))) for t, name in rec.events if name.startswith(prefix)]
+    return [(name, k, starts[i + 1][1] if i + 1 < len(starts) else rec.steps) for i, (name, k) in enumerate(starts)]
+
+
+def mode_steps(rec: FlightRecord, mode: str) -> list[tuple[int, int]]:
+    """(first, end) steps of each time the mission flew ``mode``."""
+    return [(k0, k1) for name, k0, k1 in intervals(rec, MODE_EVENT) if name == mode and k1 > k0]
+
+
+def _altitude_loss(mode: str) -> Callable[[FlightRecord, object], float]:
+    def value(rec: FlightRecord, c) -> float:
+        spans = mode_steps(rec, mode)
+        if not spans:
+            return float("inf")  # never flown
+        h = -rec.x_true[:, 2]
+        return max(float(h[k0] - np.min(h[k0:k1])) for k0, k1 in spans)
+
+    return value
+
+
+def _transition_min_height(rec: FlightRecord, c) -> float:
+    h = -rec.x_true[:, 2]
+    spans = mode_steps(rec, "front_transition") + mode_steps(rec, "back_transition")
+    return min((float(np.min(h[k0:k1])) for k0, k1 in spans), default=float("-inf"))
+
+
+def _duration(mode: str) -> Callable[[FlightRecord, object], float]:
+    def value(rec: FlightRecord, c) -> float:
+        spans = mode_steps(rec, mode)
+        ends_in_mode = spans and spans[-1][1] == rec.steps  # never left it: not done
+        if not spans or ends_in_mode:
+            return float("inf")
+        return max((k1 - k0) * (rec.t[1] - rec.t[0]) for k0, k1 in spans)
+
+    return value
+
+
+def _leg_cross_track(rec: FlightRecord, c) -> float:
+    """RMS horizontal distance to the route (the reference is the nearest path point) on the
+    fixed-wing mode's straight legs, from settle_s after each leg's start."""
+    keep = np.zeros(rec.steps, dtype=bool)
+    flying = np.zeros(rec.steps, dtype=bool)
+    for k0, k1 in mode_steps(rec, "fixed_wing"):
+        flying[k0:k1] = True
+    for name, k0, k1 in intervals(rec, SEGMENT_EVENT):
+        if name.startswith("line"):
+            keep[k0:k1] = rec.t[k0:k1] >= rec.t[k0] + c.settle_s
+    keep &= flying
+    if not np.any(keep):
+        return float("inf")
+    d = rec.x_true[keep, 0:2] - rec.reference[keep, 0:2]
+    return rms(np.hypot(d[:, 0], d[:, 1]))
+
+
+def _landing_distance(rec: FlightRecord, c) -> float:
+    """Horizontal distance (m) at touchdown from the landing's hold point (the pad)."""
+    k = touchdown_index(rec)
+    if k is None or rec.reference is None:
+        return float("inf")
+    return float(np.hypot(*(rec.x_true[k, 0:2] - rec.reference[max(k - 1, 0), 0:2])))
+
+
 def _rms_of(name: str) -> Callable[[FlightRecord, object], float]:
     def value(rec: FlightRecord, c) -> float:
         return rms(tracking_errors(rec)[name][rec.t >= rec.t[0] + c.settle_s])
@@ -185,8 +255,17 @@ CRITERIA: dict[str, tuple[str, Callable[[FlightRecord, object], float]]] = {
     "touchdown_vertical_speed": ("m/s", _touchdown_speed),
     "touchdown_tilt": ("deg", _touchdown_tilt),
     "bounce_height": ("m", _bounce),
+    "front_transition_altitude_loss": ("m", _altitude_loss("front_transition")),
+    "back_transition_altitude_loss": ("m", _altitude_loss("back_transition")),
+    "transition_min_height": ("m", _transition_min_height),
+    "front_transition_duration": ("s", _duration("front_transition")),
+    "back_transition_duration": ("s", _duration("back_transition")),
+    "leg_cross_track_rms": ("m", _leg_cross_track),
+    "landing_distance_from_pad": ("m", _landing_distance),
+    "no_abort": ("count", lambda rec, c: float(sum(name.startswith(ABORT_EVENT) for _, name in rec.events))),
 }
-"""Every criterion a phase file can name; each is passed when value < threshold."""
+"""Every criterion a phase file can name; each is passed when value < threshold (a
+config.MinimumCriterion: when value > minimum)."""
 
 FAILURE_EVENTS = ("crash",)
 """Events that fail a flight whatever the criteria say (a non-finite state fails it too)."""
@@ -223,6 +302,10 @@ def compute_metrics(
     for name, spec in criteria.items():
         unit, fn = CRITERIA[name]
         value = fn(rec, spec) if finite else float("nan")
+        if isinstance(spec, MinimumCriterion):  # a lower bound: says so in "bound"
+            results.append({"name": name, "value": value, "threshold": spec.minimum, "unit": unit,
+                            "passed": bool(math.isfinite(value) and value > spec.minimum), "bound": "lower"})
+            continue
         passed = bool(math.isfinite(value) and value < spec.threshold)
         results.append({"name": name, "value": value, "threshold": spec.threshold, "unit": unit, "passed": passed})
     failures = [name for _, name in rec.events if name in FAILURE_EVENTS]

@@ -245,7 +245,15 @@ controller:
 duration_s: 125.0
 criteria:
   identification_warmup_s: 2.0
+  front_transition_altitude_loss: {threshold: 1.0}   # m below the altitude at its start
+  back_transition_altitude_loss: {threshold: 1.0}
+  transition_min_height: {minimum: 5.0}              # m above the ground, over both transitions
+  front_transition_duration: {threshold: 10.0}       # s: guidance.front_transition.timeout_s
+  back_transition_duration: {threshold: 8.0}         # s: guidance.back_transition.duration_s (running out fails)
+  leg_cross_track_rms: {threshold: 1.0, settle_s: 5.0}   # m, straight legs, from 5 s after each leg's start
+  landing_distance_from_pad: {threshold: 1.0}        # m at touchdown
   touchdown_vertical_speed: {threshold: 0.5}
   touchdown_tilt: {threshold: 10.0}
+  no_abort: {threshold: 1.0}
 deviations:
   - "The paper has no mission: it flies take-off, cruise and landing separately and leaves the transitions for future work."
