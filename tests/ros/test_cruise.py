@@ -100,3 +100,23 @@ def test_perturbed_cruise_with_faults_graph_equals_inprocess(tmp_path, bringup):
     graph_metrics = json.loads((run.out_dir / "metrics.json").read_text())
     inprocess_metrics = json.loads(write_metrics(reference.metrics, tmp_path).read_text())
     assert _run_independent(graph_metrics) == _run_independent(inprocess_metrics)
+
+
+def test_mission_graph_equals_inprocess(tmp_path, bringup):
+    """The mission's first 30 s (take-off, front transition, into the route) through the graph:
+    every mode change on /tailsitter/mode in order, and the recording equal to the in-process run."""
+    run = bringup(tmp_path / "run", "--phase", "mission", "--duration", "30")
+    assert run.communicate(timeout_s=300) == 0, run.stderr[-3000:]
+    reference = run_inprocess(load_phase("mission", overrides={"duration_s": 30.0}), seed=0)
+    modes = [name[len("mode:"):] for _, name in reference.record.events if name.startswith("mode:")]
+    assert modes == ["takeoff", "front_transition", "fixed_wing"]
+    with AnyReader([run.out_dir], default_typestore=get_typestore(Stores.EMPTY)) as reader:
+        connections = [c for c in reader.connections if c.topic == topics.MODE]
+        published = [reader.deserialize(raw, c.msgtype).data for c, _, raw in reader.messages(connections)]
+    assert published == modes
+    recorded = read_run(run.out_dir, progress=False)
+    assert np.array_equal(recorded.state.values, reference.record.x_true)
+    assert np.array_equal(recorded.actuators.values, reference.record.commands)
+    graph_metrics = json.loads((run.out_dir / "metrics.json").read_text())
+    inprocess_metrics = json.loads(write_metrics(reference.metrics, tmp_path).read_text())
+    assert _run_independent(graph_metrics) == _run_independent(inprocess_metrics)

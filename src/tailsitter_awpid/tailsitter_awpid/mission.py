@@ -55,6 +55,14 @@ def mode_name(key: str) -> str:
     return ABORT_MODE_NAME if key == ABORT else key
 
 
+def belly_heading(e) -> float:
+    """The hover heading (rad, where the belly faces) that the attitude ``e`` pitches into:
+    the course of the horizontal part of body x + body z (the belly itself in hover, the nose
+    in level flight; right for pitch angles between -45 and 135 deg)."""
+    bx, bz = rotate(e, (1.0, 0.0, 0.0)), rotate(e, (0.0, 0.0, 1.0))
+    return math.atan2(bx[1] + bz[1], bx[0] + bz[0])
+
+
 def handover(controller: Controller, command: np.ndarray) -> None:
     """Bumpless transfer: the PIDs' output and memory at ``command`` (4,), their error history
     restarted from the next error (e(k-1) = e(k-2) = e(k): no kick)."""
@@ -78,7 +86,7 @@ class MissionController:
         self.key = ""  # the mode flying (config.MISSION_MODES)
         self.controller: Controller | None = None
         self._pending: list[str] = []  # events of the next step
-        self._enter("takeoff", np.asarray(initial_command, dtype=float), first=True)
+        self._enter("takeoff", np.asarray(initial_command, dtype=float))
         fw = self.mission.fixed_wing.guidance
         self.back_transition_distance_m = self.mission.back_transition.distance_m(fw.airspeed_mps)
 
@@ -86,9 +94,12 @@ class MissionController:
     def mode(self) -> str:
         return mode_name(self.key)
 
-    def _mode_config(self, key: str) -> ControllerConfig:
+    def _mode_config(self, key: str, e) -> ControllerConfig:
         mode = self.mission.modes()[key]
         guidance = mode.guidance
+        if e is not None and hasattr(guidance, "outer"):  # a hover mode: keep the belly where it faces
+            outer = guidance.outer.model_copy(update={"heading_rad": belly_heading(e)})
+            guidance = guidance.model_copy(update={"outer": outer})
         if key == "hover":
             guidance = guidance.model_copy(update={"target": self.pad})
         elif key == "landing":
@@ -98,9 +109,11 @@ class MissionController:
         return self.config.model_copy(update={"guidance": guidance, "channels": self.config.channels_named(mode.channels),
                                               "channel_sets": {}})
 
-    def _enter(self, key: str, command: np.ndarray, first: bool = False) -> None:
-        self.controller = Controller(self._mode_config(key), command)
-        if not first:
+    def _enter(self, key: str, command: np.ndarray, e=None) -> None:
+        """Fly mode ``key`` from the next step, from ``command`` and the attitude ``e`` (None:
+        the start, where the phase file's heading holds)."""
+        self.controller = Controller(self._mode_config(key, e), command)
+        if e is not None:
             handover(self.controller, command)
         self.key = key
         self._t0: float | None = None  # s, the first step in the mode
@@ -109,9 +122,9 @@ class MissionController:
         self._segment: int | None = None  # the route segment followed (fixed_wing)
         self._pending.append(MODE_EVENT + mode_name(key))
 
-    def _abort(self, reason: str, command: np.ndarray) -> None:
+    def _abort(self, reason: str, command: np.ndarray, e) -> None:
         self._pending.append(ABORT_EVENT + reason)
-        self._enter(ABORT, command)
+        self._enter(ABORT, command, e)
 
     def _settled(self, t: float, ok: bool, settle_s: float) -> bool:
         """``ok`` has held for settle_s (s) up to ``t``."""
@@ -179,7 +192,7 @@ class MissionController:
         Va = float(np.linalg.norm(x13[3:6])) + self.controller.airspeed.wind_along  # the filtered Va it flew on
         key, reason = self._next(t, p_ned, v_ned, Va, float(air_data[1]))
         if reason is not None:
-            self._abort(reason, out.command)
+            self._abort(reason, out.command, tuple(e.tolist()))
         elif key is not None:
-            self._enter(key, out.command)
+            self._enter(key, out.command, tuple(e.tolist()))
         return MissionOutput(out.command, out.reference, out.gains, out.errors, tuple(events), out.signals, flying)

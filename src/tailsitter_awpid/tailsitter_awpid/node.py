@@ -7,7 +7,9 @@ For measured state k, the measured air data stamped like it and the identifier's
 for k it calls ``controller.step(t_k, x13_meas, sensitivity, air_data)`` and publishes
 ``actuators`` (u(k), stamped with state k's stamp, which is what the sim waits for),
 ``reference`` and ``awpid/gains``; controller events go to ``events`` with
-``origin: controller`` and the step k.
+``origin: controller`` and the step k. A mission's command source names the mode each step
+flew in (``mode``); each change is published on ``mode`` (std_msgs/String, transient local,
+depth 1: a late subscriber gets the current mode).
 
 Air data is paired with its state by stamp (the sim publishes it just before the state; either
 may arrive first). ``Float64MultiArray`` has no header, so states and sensitivities are paired
@@ -24,6 +26,7 @@ from collections.abc import Callable
 from typing import Protocol
 
 import numpy as np
+from std_msgs.msg import String
 
 from tailsitter_sim.ros import io as ros_io, topics
 
@@ -36,7 +39,7 @@ class ControllerCore(Protocol):
 
     def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray, air_data: np.ndarray):
         """``air_data``: measured [Va alpha beta]; -> object with ``command`` (4,), ``reference`` (13,) and ``gains`` (4, 3) (both
-        None in open loop), ``events`` (names)."""
+        None in open loop), ``events`` (names) and, from a mission, ``mode`` (the mode's name)."""
 
     def warm_up(self) -> None:
         """Run once on a copy (first-call compilation), leaving the core untouched."""
@@ -92,6 +95,8 @@ class AwpidNode(ros_io.GraphNode):
         self._actuators = self.publisher(topics.ACTUATORS)
         self._reference = self.publisher(topics.REFERENCE)
         self._gains = self.publisher(topics.AWPID_GAINS)
+        self._mode = self.publisher(topics.MODE)
+        self._mode_published: str | None = None
         self.subscription(topics.STATE_MEASURED, self._on_state, raw=True)
         self.subscription(topics.WNN_SENSITIVITY, self._on_sensitivity, raw=True)
         self.subscription(topics.AIR_DATA_MEASURED, self._on_air_data, raw=True)
@@ -132,6 +137,10 @@ class AwpidNode(ros_io.GraphNode):
             for name in out.events:
                 self.event(name, t, origin=topics.CONTROLLER_ORIGIN,
                            step=ros_io.step_of_stamp(stamp, self.core.rate_hz))
+            mode = getattr(out, "mode", None)  # only a mission names its modes
+            if mode is not None and mode != self._mode_published:
+                self._mode.publish(String(data=mode))
+                self._mode_published = mode
 
 
 def main(args: list[str] | None = None) -> int:

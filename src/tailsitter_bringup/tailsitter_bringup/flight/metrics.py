@@ -174,7 +174,9 @@ flown from that step on, and an abort with its reason."""
 def intervals(rec: FlightRecord, prefix: str) -> list[tuple[str, int, int]]:
     """(name, first step, end step) of each interval that a ``prefix<name>`` event starts
     (a mission's modes or route segments); the last runs to the end of the record."""
-    starts = [(name[len(prefix):], int(np.searchsorted(rec.t, t))) for t, name in rec.events if name.startswith(prefix)]
+    half_step = 0.5 * (rec.t[1] - rec.t[0]) if rec.steps > 1 else 0.0  # the step whose t_k is nearest
+    starts = [(name[len(prefix):], int(np.searchsorted(rec.t, t - half_step)))
+              for t, name in rec.events if name.startswith(prefix)]
     return [(name, k, starts[i + 1][1] if i + 1 < len(starts) else rec.steps) for i, (name, k) in enumerate(starts)]
 
 

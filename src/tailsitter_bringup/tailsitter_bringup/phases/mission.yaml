@@ -39,9 +39,9 @@ controller:
     takeoff:
       channels: default         # the hover set (controller.channels, as takeoff.yaml)
       timeout_s: 40.0
-      altitude_tolerance_m: 0.3
-      speed_tolerance_mps: 0.3
-      settle_s: 2.0
+      altitude_tolerance_m: 0.5   # m: light turbulence moves the hover by a few tenths
+      speed_tolerance_mps: 0.8
+      settle_s: 1.0
       guidance:
         kind: takeoff
         target_altitude_m: 10.0
@@ -58,7 +58,7 @@ controller:
       guidance:
         kind: front_transition
         pitch_over_s: 6.0         # s, PX4 VT_F_TRANS_DUR-like
-        end_pitch_rad: 0.15
+        end_pitch_rad: 0.05        # rad: 0.15 left a sinking wing stalled (alpha = theta - gamma) at the end in gusts
         heading_rad: 0.0          # north, where the belly faced in the hover
     fixed_wing:
       channels: fixed_wing
@@ -98,9 +98,9 @@ controller:
     hover:
       channels: default
       timeout_s: 40.0
-      capture_radius_m: 0.3
-      speed_tolerance_mps: 0.2
-      settle_s: 2.0
+      capture_radius_m: 0.5       # the landing then holds the pad itself
+      speed_tolerance_mps: 0.5
+      settle_s: 1.0
       guidance:
         kind: hover
         approach_speed_mps: 1.5
@@ -242,7 +242,7 @@ controller:
         limits: [-0.4, 0.4]
         sensitivity_output: r
         sensitivity_sign: 1
-duration_s: 125.0
+duration_s: 150.0
 criteria:
   identification_warmup_s: 2.0
   front_transition_altitude_loss: {threshold: 1.0}   # m below the altitude at its start

@@ -42,6 +42,8 @@ DATA_QOS = Qos(reliability="reliable", durability="volatile", history="keep_last
 # Events are rare and a late joiner (a `ros2 topic echo` started after the phase began, the
 # sim waiting for the other nodes' "ready") must still see them.
 EVENTS_QOS = Qos(reliability="reliable", durability="transient_local", history="keep_last", depth=100)
+# The flight mode (a mission's): a late joiner gets the current one at once, and only that one.
+MODE_QOS = Qos(reliability="reliable", durability="transient_local", history="keep_last", depth=1)
 # Wall s a node that stops (SIGINT, or the sim at the end of the phase) waits for every
 # reader's acknowledgement before it destroys its publishers. A reader stalled for 2 s (the
 # recorder under load) misses samples, and a reliable reader delivers nothing of that writer
@@ -118,6 +120,8 @@ TOPICS: tuple[Topic, ...] = (
           "the reference the controller tracks at that instant"),
     Topic(_under("awpid/gains"), "std_msgs/msg/Float64MultiArray", (AWPID,), (RECORDER,),
           DATA_QOS, "kp ki kd of each channel, as they adapt"),
+    Topic(_under("mode"), "std_msgs/msg/String", (AWPID,), (RECORDER,), MODE_QOS,
+          "the flight mode (hover, front_transition, fixed_wing, ...) on every change"),
     Topic(_under("events"), "std_msgs/msg/String", _ALL_NODES, (SIM, WNN_ID, RECORDER), EVENTS_QOS,
           "JSON events: ready, phase start/end, identifier counters, rejected input, crash, ..."),
 )
@@ -138,6 +142,7 @@ WNN_ERROR = _under("wnn/error")
 REFERENCE = _under("reference")
 AWPID_GAINS = _under("awpid/gains")
 EVENTS = _under("events")
+MODE = _under("mode")
 
 # Events of the flight itself (the runner's FlightRecord.events) carry ``"origin"`` and
 # ``"step"`` (the step k during which the in-process runner records them); within a step the
