@@ -106,7 +106,9 @@ def test_mission_graph_equals_inprocess(tmp_path, bringup):
     """The mission's first 30 s (take-off, front transition, into the route) through the graph:
     every mode change on /tailsitter/mode in order, and the recording equal to the in-process run."""
     run = bringup(tmp_path / "run", "--phase", "mission", "--duration", "30")
-    assert run.communicate(timeout_s=300) == 0, run.stderr[-3000:]
+    code = run.communicate(timeout_s=300)
+    assert code == 1, run.stderr[-3000:]  # exit 1: cut at 30 s, the mission has not landed
+    assert "phase mission (ros, seed 0): FAILED" in run.stdout
     reference = run_inprocess(load_phase("mission", overrides={"duration_s": 30.0}), seed=0)
     modes = [name[len("mode:"):] for _, name in reference.record.events if name.startswith("mode:")]
     assert modes == ["takeoff", "front_transition", "fixed_wing"]

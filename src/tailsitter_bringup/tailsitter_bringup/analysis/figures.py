@@ -1,7 +1,8 @@
 """Paper-style PNG figures of one recorded run (matplotlib, Agg backend, no display needed).
 
 Each figure is a column of subplots over sim time, like the paper's Figures 5-19: one
-subplot per variable, SI units on the axes, events drawn as vertical lines. Input is a
+subplot per variable, SI units on the axes, events drawn as vertical lines and a mission's
+modes (``mode:<name>`` events) as shaded spans. Input is a
 ``bagread.RunData``; each ``figure_*`` function writes one PNG and returns its path, or
 ``None`` when the run lacks the topics it needs.
 """
@@ -37,6 +38,9 @@ GROUP_TITLES = {"position": "inertial position (NED)", "velocity": "body velocit
                 "rates": "body rates", "attitude": "attitude (ZYX Euler)"}
 #: Graph bookkeeping on the events topic, not part of the flight: not drawn.
 GRAPH_EVENTS = ("ready",)
+#: A mission's mode changes (shaded spans) and route segments (in the top view only).
+MODE_EVENT, SEGMENT_EVENT = "mode:", "segment:"
+_MODE_COLORS = matplotlib.colormaps["Pastel1"].colors
 MAX_EVENT_LINES = 10
 _EVENT_COLORS = matplotlib.colormaps["Dark2"].colors
 
@@ -53,13 +57,32 @@ def _label(name: str) -> str:
     return f"{SYMBOLS.get(name, '$' + name + '$')} [{UNITS.get(name, '-')}]"
 
 
+def mode_spans(events: Sequence[Event], t_end: float) -> list[tuple[str, float, float]]:
+    """(mode, start s, end s) of each mode a mission flew, from its ``mode:`` events."""
+    starts = [(e.kind[len(MODE_EVENT):], e.t) for e in events if e.kind.startswith(MODE_EVENT)]
+    return [(name, t, starts[i + 1][1] if i + 1 < len(starts) else t_end) for i, (name, t) in enumerate(starts)]
+
+
+def _shade_modes(axes: Sequence, events: Sequence[Event]) -> None:
+    """Each mode's span shaded on every subplot, one legend entry per mode on the first."""
+    t_end = axes[0].get_xlim()[1]
+    colors: dict[str, tuple] = {}
+    for name, t0, t1 in mode_spans(events, t_end):
+        new = name not in colors
+        color = colors.setdefault(name, _MODE_COLORS[len(colors) % len(_MODE_COLORS)])
+        for ax in axes:
+            ax.axvspan(t0, t1, color=color, alpha=0.5, lw=0, zorder=0,
+                       label=name if new and ax is axes[0] else None)
+
+
 def _mark_events(axes: Sequence, events: Sequence[Event]) -> None:
     """Flight events on every subplot, one legend entry per kind on the first: a dotted line
     per event, or for a kind with more than MAX_EVENT_LINES a shaded span from its first to
-    its last occurrence."""
+    its last occurrence; a mission's modes as shaded spans (:func:`_shade_modes`)."""
+    _shade_modes(axes, events)
     by_kind: dict[str, list[float]] = {}
     for e in events:
-        if e.kind not in GRAPH_EVENTS:
+        if e.kind not in GRAPH_EVENTS and not e.kind.startswith((MODE_EVENT, SEGMENT_EVENT)):
             by_kind.setdefault(e.kind, []).append(e.t)
     for ax in axes:
         for i, (kind, times) in enumerate(by_kind.items()):
@@ -195,30 +218,81 @@ def actuators_figure(run: RunData, out: Path, limits: Limits) -> list[Figure]:
     return [Figure(path, "Actuator commands and limits")]
 
 
+def _equal_box(ax, points: np.ndarray) -> None:
+    """Equal scales on the three axes: the box's sides in proportion to the data's extents
+    (a 1 cm altitude wobble over a 200 m cruise stays flat)."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    extent = np.maximum(hi - lo, 1e-3 * max(float(np.max(hi - lo)), 1.0))
+    for setter, a, b in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), lo, lo + extent):
+        setter(a, b)
+    ax.set_box_aspect(tuple(extent))
+
+
 def trajectory_figure(run: RunData, out: Path) -> list[Figure]:
-    """3-D trajectory (north, east, altitude), with the reference path when recorded."""
+    """3-D trajectory (north, east, altitude) with equal scales on all three axes, with the
+    reference path when recorded."""
     fig = plt.figure(figsize=(7.0, 6.0), layout="constrained")
     ax = fig.add_subplot(projection="3d")
     x = run.state.values
     ax.plot(x[:, 0], x[:, 1], -x[:, 2], color="k", lw=1.2, label="flown")
+    points = [np.column_stack((x[:, 0], x[:, 1], -x[:, 2]))]
     if run.reference is not None:
         r = run.reference.values
         ax.plot(r[:, 0], r[:, 1], -r[:, 2], color="tab:blue", ls="--", lw=1.0, label="reference")
+        points.append(np.column_stack((r[:, 0], r[:, 1], -r[:, 2])))
     ax.scatter(*x[0, :2], -x[0, 2], color="tab:green", label="start")
     ax.scatter(*x[-1, :2], -x[-1, 2], color="tab:red", label="end")
+    finite = np.concatenate(points)
+    finite = finite[np.all(np.isfinite(finite), axis=1)]
+    if len(finite):
+        _equal_box(ax, finite)
     ax.set_xlabel("north $p_n$ [m]")
     ax.set_ylabel("east $p_e$ [m]")
     ax.set_zlabel("altitude $h$ [m]")
-    ax.set_title("3-D trajectory")
+    ax.set_title("3-D trajectory (equal scales)")
     ax.legend(loc="best", fontsize=8)
     path = out / "trajectory_3d.png"
     fig.savefig(path, dpi=DPI)
     plt.close(fig)
-    return [Figure(path, "3-D trajectory")]
+    return [Figure(path, "3-D trajectory, equal scales on all axes")]
 
 
-def all_figures(run: RunData, out: Path, limits: Limits) -> list[Figure]:
-    """Every figure the run's topics allow, written into ``out``."""
+def route_figure(run: RunData, out: Path, waypoints: Sequence[tuple[float, float]] | None) -> list[Figure]:
+    """Top view (east right, north up, equal scales) of the flight against a route's waypoints,
+    the modes coloured along the track; none without a route."""
+    if not waypoints:
+        return []
+    fig, ax = plt.subplots(figsize=(7.0, 6.0), layout="constrained")
+    x, t = run.state.values, run.state.t
+    w = np.array(waypoints, dtype=float)
+    ax.plot(w[:, 1], w[:, 0], color="tab:gray", ls="--", marker="s", lw=0.8, label="waypoints (legs)")
+    if run.reference is not None:
+        r = run.reference.values
+        ax.plot(r[:, 1], r[:, 0], color="tab:blue", lw=0.8, alpha=0.6, label="reference")
+    spans = mode_spans(run.events, float(t[-1]) + 1.0) or [("flown", float(t[0]), float(t[-1]) + 1.0)]
+    colors = matplotlib.colormaps["tab10"].colors
+    for i, (name, t0, t1) in enumerate(spans):
+        keep = (t >= t0) & (t <= t1)
+        ax.plot(x[keep, 1], x[keep, 0], color=colors[i % len(colors)], lw=1.4,
+                label=name if name not in [s[0] for s in spans[:i]] else None)
+    ax.scatter(w[0, 1], w[0, 0], color="k", marker="*", s=80, zorder=3, label="pad / start")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("east $p_e$ [m]")
+    ax.set_ylabel("north $p_n$ [m]")
+    ax.set_title("Route: top view")
+    ax.grid(True, lw=0.3)
+    ax.legend(loc="best", fontsize=8)
+    path = out / "route_top_view.png"
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return [Figure(path, "Top view of the flight against the route's waypoints, by mode")]
+
+
+def all_figures(run: RunData, out: Path, limits: Limits,
+                waypoints: Sequence[tuple[float, float]] | None = None) -> list[Figure]:
+    """Every figure the run's topics allow, written into ``out`` (the top view with a route's
+    ``waypoints``, NED north, east in m)."""
     out.mkdir(parents=True, exist_ok=True)
     return [*identification_figures(run, out), *tracking_figures(run, out), *gains_figure(run, out),
-            *actuators_figure(run, out, limits), *trajectory_figure(run, out)]
+            *actuators_figure(run, out, limits), *trajectory_figure(run, out),
+            *route_figure(run, out, waypoints)]

@@ -119,14 +119,30 @@ def load_recorded_metrics(run_dir: Path) -> dict | None:
 @dataclass(frozen=True)
 class RunConfig:
     """What the report needs of a run's resolved configuration: the phase, its criteria, the
-    identifier that drove the controller (the one on ``wnn/estimate``), the vehicle and the
-    controller's actuator bounds per input (None without a controller)."""
+    identifier that drove the controller (the one on ``wnn/estimate``), the vehicle, the
+    controller's actuator bounds per input (None without a controller) and a route's
+    waypoints (NED north, east in m; None without a route)."""
 
     phase: str
     criteria: CriteriaConfig
     drive: str
     vehicle: str
     controller_limits: dict[str, tuple[float, float]] | None
+    waypoints: list[tuple[float, float]] | None = None
+
+
+def _route_waypoints(data: dict, path: Path) -> list[tuple[float, float]] | None:
+    """The route of a mission (controller.guidance.fixed_wing.guidance) or of a route phase."""
+    guidance = (data.get("controller") or {}).get("guidance") or {}
+    if guidance.get("kind") == "mission":
+        guidance = _key(data, "controller.guidance.fixed_wing.guidance", path)
+    if guidance.get("kind") != "route":
+        return None
+    points = guidance.get("waypoints")
+    if not (isinstance(points, list) and all(isinstance(w, dict) and _is_number(w.get("pn")) and _is_number(w.get("pe"))
+                                             for w in points)):
+        raise ReportError(f"{path}: the route's waypoints must be a list of {{pn, pe}} (m), got {points!r}")
+    return [(float(w["pn"]), float(w["pe"])) for w in points]
 
 
 def _key(data: dict, dotted: str, source: Path):
@@ -163,7 +179,8 @@ def load_run_config(path: Path) -> RunConfig:
             limits[name] = (float(bounds[0]), float(bounds[1]))
     return RunConfig(phase=str(_key(data, "phase", path)), criteria=criteria,
                      drive=str(_key(data, "identifiers.drive", path)),
-                     vehicle=str(_key(data, "vehicle", path)), controller_limits=limits)
+                     vehicle=str(_key(data, "vehicle", path)), controller_limits=limits,
+                     waypoints=_route_waypoints(data, path))
 
 
 def actuator_limits(config: RunConfig) -> Limits:
@@ -302,7 +319,7 @@ def make_report(run_dir: str | Path, out_dir: str | Path | None = None,
                               seed=(recorded or {}).get("seed"),
                               wall_time_s=(recorded or {}).get("wall_time_s", float("nan")))
     mismatches = rms_mismatches(metrics, recorded) if recorded is not None else []
-    figures = all_figures(run, out, actuator_limits(config))
+    figures = all_figures(run, out, actuator_limits(config), config.waypoints)
     path = out / REPORT_FILE
     path.write_text(render_markdown(run, metrics, recorded, mismatches, figures, out, lost) + "\n")
     return Report(path, figures, metrics, recorded, mismatches)
