@@ -138,7 +138,7 @@ class MissionController:
     def _next(self, t: float, p_ned, v_ned, Va: float, alpha: float) -> tuple[str | None, str | None]:
         """(next mode, abort reason) after this step; (None, None) to stay."""
         m, key = self.mission, self.key
-        elapsed, h = t - self._t0, -p_ned[2]
+        elapsed, h = t - self._t0 + self.config.dt_s, -p_ned[2]  # s flown in the mode with this step
         speed = math.sqrt(v_ned[0] ** 2 + v_ned[1] ** 2 + v_ned[2] ** 2)
         ground_speed = math.hypot(v_ned[0], v_ned[1])
         if key in (ABORT,) or (key == "landing" and self.controller._motor_cut):

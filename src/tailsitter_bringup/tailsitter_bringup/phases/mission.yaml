@@ -88,12 +88,12 @@ controller:
       timeout_s: 20.0             # not used: duration_s ends the back transition
       deceleration_mps2: 1.0
       margin_m: 0.0
-      exit_ground_speed_mps: 1.0
+      exit_ground_speed_mps: 1.5     # m/s: in light turbulence the hover's own ground speed reaches 1 m/s
       duration_s: 8.0             # s, PX4 VT_B_TRANS_DUR-like
       max_altitude_loss_m: 3.0
       guidance:
         kind: back_transition
-        pitch_up_s: 3.0
+        pitch_up_s: 2.0           # s: light turbulence, seeds 1, 2: 3 s lost 1.13-1.15 m, 4.5 s 1.96 m (lift gone before the thrust is up)
         brake_pitch_rad: 0.2
     hover:
       channels: default
