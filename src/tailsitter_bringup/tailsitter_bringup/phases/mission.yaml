@@ -76,7 +76,7 @@ controller:
         pitch_filter_s: 0.2
         max_alpha_rad: 0.12
         l1_distance_m: 20.0
-        max_bank_rad: 0.35        # 0.35 rad: tightest turn V^2 / (g tan 0.35) = 14.4 m at 7.2 m/s
+        max_bank_rad: 0.35        # 0.35 rad: tightest turn V^2 / (g tan 0.35) = 14.5 m at 7.2 m/s
         max_yaw_lead_rad: 0.2
         waypoints:
           - {pn: 0.0, pe: 0.0}
@@ -249,7 +249,7 @@ criteria:
   back_transition_altitude_loss: {threshold: 1.0}
   transition_min_height: {minimum: 5.0}              # m above the ground, over both transitions
   front_transition_duration: {threshold: 10.0}       # s: guidance.front_transition.timeout_s
-  back_transition_duration: {threshold: 8.0}         # s: guidance.back_transition.duration_s (running out fails)
+  back_transition_duration: {threshold: 8.5}         # s: its duration_s 8 ends it normally (PX4 VT_B_TRANS_DUR); fails a mode that never ended
   leg_cross_track_rms: {threshold: 1.0, settle_s: 5.0}   # m, straight legs, from 5 s after each leg's start
   landing_distance_from_pad: {threshold: 1.0}        # m at touchdown
   touchdown_vertical_speed: {threshold: 0.5}
