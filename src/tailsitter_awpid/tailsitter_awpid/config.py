@@ -224,7 +224,19 @@ class RouteGuidance(CruisePitchLoop):
     max_yaw_lead_rad: float = Field(gt=0, description="rad, limit of the yaw reference's lead on the heading")
 
 
-class FrontTransitionGuidance(StrictModel):
+class TransitionLateralLoop(StrictModel):
+    """A transition's hold of the line along its heading through its start: the reference
+    attitude is tilted about the horizontal heading axis by
+    beta = -(lateral_kp * cross_track + lateral_kd * cross_track_rate), limited to
+    max_lateral_tilt_rad (+ tilts the thrust, or in level flight the lift, to the right); the
+    same rotation leans the thrust near the vertical and banks the wing near level."""
+
+    lateral_kp: float = Field(ge=0, description="rad/m")
+    lateral_kd: float = Field(ge=0, description="rad s/m")
+    max_lateral_tilt_rad: float = Field(ge=0, lt=0.8)
+
+
+class FrontTransitionGuidance(TransitionLateralLoop):
     """Hover -> level flight (tail-sitter front transition, PX4 VT_F_TRANS_DUR-like).
 
     From the latched start (position, altitude, time t0) the pitch reference falls from 90 deg
@@ -239,7 +251,7 @@ class FrontTransitionGuidance(StrictModel):
     heading_rad: float = Field(description="rad, course of the transition (NED, 0 = north)")
 
 
-class BackTransitionGuidance(StrictModel):
+class BackTransitionGuidance(TransitionLateralLoop):
     """Level flight -> hover: the pitch reference rises from the latched pitch to
     90 deg + brake_pitch_rad over pitch_up_s (a smoothstep 3 x^2 - 2 x^3 of the time fraction
     x: no rate step at either end; beyond 90 deg the thrust brakes),

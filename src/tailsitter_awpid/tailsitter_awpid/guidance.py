@@ -296,11 +296,13 @@ class PitchTransition:
     front transition (hover -> level) and the back transition (level -> hover). The pitch
     reference goes from ``theta0`` to ``theta1`` along a smoothstep over ``duration`` s; the
     position reference is the vehicle's projection on the line along the heading through the
-    start (so its error is the cross-track); no speed is tracked (the speed reference is the
-    measured airspeed): the throttle holds the altitude."""
+    start (so its error is the cross-track), held by a tilt about the heading axis
+    (config.TransitionLateralLoop); no speed is tracked (the speed reference is the measured
+    airspeed): the throttle holds the altitude."""
 
-    def __init__(self, gravity: float, dt: float) -> None:
-        self.start: tuple[float, Vec3, float] | None = None  # t0, p0, heading
+    def __init__(self, cfg, gravity: float, dt: float) -> None:
+        self.cfg = cfg
+        self.start: tuple | None = None  # t0, p0, theta0, theta1, heading, duration
 
     def _latch(self, t: float, p_ned: Vec3, e: Quat) -> tuple[float, float, float, float]:
         """(theta0, theta1, heading, duration) of this transition, latched at the start."""
@@ -316,18 +318,19 @@ class PitchTransition:
         t0, p0, theta0, theta1, heading, duration = self.start
         theta = theta0 + (theta1 - theta0) * self._shape((t - t0) / duration)
         dn, de = math.cos(heading), math.sin(heading)
-        along = (p_ned[0] - p0[0]) * dn + (p_ned[1] - p0[1]) * de
-        speed = v_ned[0] * dn + v_ned[1] * de
+        rn, re = p_ned[0] - p0[0], p_ned[1] - p0[1]
+        along, cross = rn * dn + re * de, -rn * de + re * dn  # cross: m right of the line
+        speed, cross_rate = v_ned[0] * dn + v_ned[1] * de, -v_ned[0] * de + v_ned[1] * dn
+        cfg, limit = self.cfg, self.cfg.max_lateral_tilt_rad
+        beta = max(-limit, min(limit, -(cfg.lateral_kp * cross + cfg.lateral_kd * cross_rate)))
+        s = math.sin(beta / 2.0)
+        tilt = (math.cos(beta / 2.0), s * dn, s * de, 0.0)  # about the horizontal heading axis
         return Reference((p0[0] + along * dn, p0[1] + along * de, p0[2]), (speed * dn, speed * de, 0.0),
-                         from_euler(0.0, theta, heading), Va, -p0[2])
+                         multiply(tilt, from_euler(0.0, theta, heading)), Va, -p0[2])
 
 
 class FrontTransition(PitchTransition):
     """Hover -> level flight (config.FrontTransitionGuidance): 90 deg -> end_pitch_rad."""
-
-    def __init__(self, cfg: FrontTransitionGuidance, gravity: float, dt: float) -> None:
-        super().__init__(gravity, dt)
-        self.cfg = cfg
 
     def _latch(self, t, p_ned, e):
         cfg = self.cfg
@@ -343,10 +346,6 @@ class FrontTransition(PitchTransition):
 class BackTransition(PitchTransition):
     """Level flight -> hover (config.BackTransitionGuidance): the latched pitch -> 90 deg +
     brake_pitch_rad, at the latched heading."""
-
-    def __init__(self, cfg: BackTransitionGuidance, gravity: float, dt: float) -> None:
-        super().__init__(gravity, dt)
-        self.cfg = cfg
 
     def _latch(self, t, p_ned, e):
         cfg = self.cfg

@@ -60,6 +60,9 @@ controller:
         pitch_over_s: 6.0         # s, PX4 VT_F_TRANS_DUR-like
         end_pitch_rad: 0.05        # rad: 0.15 left a sinking wing stalled (alpha = theta - gamma) at the end in gusts
         heading_rad: 0.0          # north, where the belly faced in the hover
+        lateral_kp: 0.1           # rad/m: holds the line through the start ...
+        lateral_kd: 0.2           # rad s/m
+        max_lateral_tilt_rad: 0.2
     fixed_wing:
       channels: fixed_wing
       timeout_s: 120.0
@@ -95,6 +98,9 @@ controller:
         kind: back_transition
         pitch_up_s: 2.0           # s: light turbulence, seeds 1, 2: 3 s lost 1.13-1.15 m, 4.5 s 1.96 m (lift gone before the thrust is up)
         brake_pitch_rad: 0.2
+        lateral_kp: 0.1
+        lateral_kd: 0.2
+        max_lateral_tilt_rad: 0.2
     hover:
       channels: default
       timeout_s: 40.0
@@ -118,7 +124,7 @@ controller:
         climb_accel_mps2: 3.0
         motor_cut_altitude_m: 0.0
         motor_cut_confirm_steps: 5
-        upright_altitude_m: 0.3
+        upright_altitude_m: 0.6   # m: 0.3 (the landing phase's) touched down at 12.8 deg on light-turbulence seed 18
         upright_max_tilt_rad: 0.1
         outer: {kp_pos: 6.0, kd_pos: 4.5, max_tilt_rad: 0.5, heading_rad: 0.0, heading_rate_rps: 1.0, heading_steer_accel_mps2: 0.5}
     abort:
