@@ -84,6 +84,9 @@ def test_channel_sensitivity_picks_each_channels_row():
     S = np.arange(48.0).reshape(12, 4)
     # p / delta_a, q / delta_e, u / delta_t, r / delta_r, each with sign +1
     assert controller.channel_sensitivity(S).tolist() == [S[6, 0], S[7, 1], S[3, 2], S[8, 3]]
+    flipped = cfg.model_copy(update={"channels": cfg.channels.model_copy(
+        update={"delta_r": cfg.channels.delta_r.model_copy(update={"sensitivity_sign": -1})})})
+    assert Controller(flipped, np.zeros(4)).channel_sensitivity(S).tolist() == [S[6, 0], S[7, 1], S[3, 2], -S[8, 3]]
 
 
 def test_landing_cuts_the_motor_on_contact():
@@ -120,8 +123,8 @@ def test_an_uninformative_sensitivity_cannot_destabilise_the_loop():
     # the phase's (at the phase's own the gains move by 0.1 % of their range), the elevator's
     # gains sweep from bound to bound; the bounds must still keep the Table 3 cruise flying.
     base = load_phase("cruise").controller.channels
-    fast = {name: {"learning_rates": {g: 1e4 * v for g, v in
-                                      getattr(base, name).learning_rates.model_dump().items()}}
+    fast = {name: {"adaptation": {"learning_rates": {
+        g: 1e4 * v for g, v in getattr(base, name).adaptation.learning_rates.model_dump().items()}}}
             for name in CHANNELS}
     cfg = load_phase("cruise", overrides={"controller": {"channels": fast}}).controller
     plant = Plant("vbat")
@@ -170,3 +173,22 @@ def test_the_schema_names_are_the_declared_signal_names():
     channel = load_phase("cruise").controller.channels.delta_t.model_dump()
     with pytest.raises(ValueError, match="error.airspeed"):
         ChannelConfig.model_validate({**channel, "error": {"airspeed": 1.0}})
+
+
+def test_reseed_by_channel_name_restarts_only_that_pid():
+    cfg = load_phase("cruise").controller
+    x = np.array([0, 0, -10.0, 7.2, 0, 0, 1, 0, 0, 0, 0, 0, 0])
+    air, S = np.array([7.2, 0.0, 0.0]), np.zeros((12, 4))
+    controller, twin = Controller(cfg, np.full(4, 0.1)), Controller(cfg, np.full(4, 0.1))
+    for c in (controller, twin):
+        c.step(0.0, x, S, air)
+    controller.reseed(["delta_e"], u=[0.05])
+    x[11] = 0.3  # a pitch rate: a new error on delta_e (and nowhere else)
+    out, ref = controller.step(0.01, x, S, air), twin.step(0.01, x, S, air)
+    e = CHANNELS.index("delta_e")
+    assert out.command[e] == 0.05 + out.gains[e, 1] * out.errors[e]  # from 0.05, without the P kick
+    assert ref.command[e] != out.command[e]
+    others = [j for j in range(4) if j != e]
+    np.testing.assert_array_equal(out.command[others], ref.command[others])
+    with pytest.raises(ValueError, match="channels"):
+        controller.reseed(["elevator"])

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tailsitter_awpid.config import Waypoint
-from tailsitter_awpid.mission import MissionController, belly_heading, handover
+from tailsitter_awpid.mission import MissionController, belly_heading
 from tailsitter_awpid.route import PathTracker, build_path, route_problems
 from tailsitter_bringup.flight.config import PhaseConfigError, load_phase
 from tailsitter_bringup.flight.runner import run_inprocess
@@ -67,7 +67,7 @@ def test_the_hand_over_is_bumpless():
     cfg = load_phase("mission").controller
     mission = MissionController(cfg, np.array([0.0, 0.0, 0.5, 0.0]))
     command = np.array([0.05, -0.1, 0.6, 0.02])
-    handover(mission.controller, command)
+    mission.controller.reseed(None, command)  # what a mode change does
     pid = mission.controller.pid
     error = np.array([0.1, -0.2, 0.3, 0.05])
     u = pid.step(error, np.zeros(4))

@@ -1,4 +1,4 @@
-"""The AWPID controller: guidance -> errors -> four adaptive incremental PIDs (eqs 32-35).
+"""The AWPID controller: guidance -> errors -> four incremental PIDs (eq 32) and their gain laws.
 
 One :meth:`Controller.step` per sim step, in the order of docs/architecture.md. The object
 holds all its state (PID memory, gains, guidance latches), so the in-process runner and the
@@ -7,23 +7,27 @@ awpid node produce the same numbers from the same inputs.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass, field
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
+from pydantic import ValidationError
+from tailsitter_sim.validation import error_lines
 
+from .adaptation import make_laws
 from .airspeed import ComplementaryAirspeed
 from .attitude import attitude_error, rotate, rotate_inverse
-from .config import CHANNELS, Y12_NAMES, ControllerConfig
+from .config import CHANNELS, Y12_NAMES, ControllerConfig, changed_paths
 from .guidance import make_guidance
 from .pid import AdaptiveIncrementalPID
 
 THROTTLE = CHANNELS.index("delta_t")
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class ControllerOutput:
-    """Result of one controller step.
+    """Result of one controller step. A value: read it, do not change it (not frozen: a frozen
+    dataclass costs about 1 us per step to build, near a tenth of the controller step).
 
     command: (4,) delta_a, delta_e, delta_t, delta_r (rad, throttle 0..1), u(k).
     reference: (13,) x13-shaped reference tracked at this instant
@@ -41,11 +45,22 @@ class ControllerOutput:
     gains: np.ndarray
     errors: np.ndarray
     events: tuple[str, ...] = ()
-    signals: Mapping[str, float] = field(default_factory=dict)
+    signals: Mapping[str, float] | None = None
+
+
+def _memory_factors(config: ControllerConfig) -> list[float]:
+    """rho = exp(-dt / T_m) of each channel's back-calculation (0 for T_m = 0)."""
+    return [math.exp(-config.dt_s / ch.windup_memory_s) if ch.windup_memory_s > 0 else 0.0
+            for ch in config.channels.ordered()]
 
 
 class Controller:
-    """Adaptive wavelet PID of section 4.3 with the guidance of one phase."""
+    """Adaptive wavelet PID of section 4.3 with the guidance of one phase.
+
+    Between two steps the configuration may change (:meth:`reconfigure`, :meth:`update`) and
+    the PIDs' history may restart (:meth:`reseed`); the state (PID memory, adapted gains,
+    guidance latches) is kept.
+    """
 
     def __init__(self, config: ControllerConfig, initial_command: np.ndarray) -> None:
         self.config = config
@@ -55,27 +70,90 @@ class Controller:
         n_inputs = len(CHANNELS)  # flat index of [row_j, j] in the (12, 4) sensitivity
         self._sensitivity_index = np.array(
             [Y12_NAMES.index(ch.sensitivity_output) * n_inputs + j for j, ch in enumerate(channels)])
-        self._sensitivity_signs = np.array([float(ch.sensitivity_sign) for ch in channels])
+        signs = np.array([float(ch.sensitivity_sign) for ch in channels])
+        self._sensitivity_signs = None if np.all(signs == 1.0) else signs  # x * 1.0 is x: skip it
         self.pid = AdaptiveIncrementalPID(
             gains=[ch.gains.as_tuple() for ch in channels],
-            learning_rates=[ch.learning_rates.as_tuple() for ch in channels],
             gain_min=[ch.gain_min.as_tuple() for ch in channels],
             gain_max=[ch.gain_max.as_tuple() for ch in channels],
             u_min=[ch.limits[0] for ch in channels],
             u_max=[ch.limits[1] for ch in channels],
             u_initial=initial_command,
-            sensitivity_clip=config.sensitivity_clip,
-            memory_factor=[math.exp(-config.dt_s / ch.windup_memory_s) if ch.windup_memory_s > 0 else 0.0
-                           for ch in channels],
+            laws=make_laws([ch.adaptation for ch in channels], config.sensitivity_clip),
+            memory_factor=_memory_factors(config),
             zero_history=[ch.zero_error_history for ch in channels],
         )
         self.guidance = make_guidance(config.guidance, config.gravity_mps2, config.dt_s)
         self.airspeed = ComplementaryAirspeed(config.airspeed_filter_s, config.dt_s)
         self._motor_cut = False
 
+    def update(self, changes: Mapping[str, object]) -> list[str]:
+        """Change values by dotted name under the controller section (``channels.delta_e.gains.kp``,
+        ``guidance.airspeed_mps``: the ROS parameter names without ``controller.``) and
+        :meth:`reconfigure`; returns the paths that changed. A bad value, an unknown key or a
+        field fixed at construction raises ValueError naming it, and nothing changes."""
+        data = self.config.model_dump()
+        for path, value in changes.items():
+            *parents, leaf = path.split(".")
+            node = data
+            for key in parents:
+                node = node.get(key) if isinstance(node, dict) else None
+            if not isinstance(node, dict) or leaf not in node:
+                raise ValueError(f"{path}: no such key in the controller configuration")
+            node[leaf] = value
+        return self.reconfigure(data)
+
+    def reconfigure(self, new: ControllerConfig | Mapping) -> list[str]:
+        """Take a new configuration between two steps; returns the dotted paths that changed.
+
+        ``new`` is validated by the ControllerConfig schema (a bad value raises ValueError
+        naming the key); a change of a field fixed at construction (config.py: the error
+        composition, sensitivity_output, the guidance kind, dt_s, ...) is refused with
+        ValueError naming it. Either way nothing changes. Accepted: a channel gain that changed
+        replaces the current adapted gain; new gain bounds clip the current gains into them;
+        new learning rates, windup memory, sensitivity clip, airspeed filter and guidance
+        setpoints and limits act from the next step. PID memory and history, the other adapted
+        gains and the guidance latches are kept.
+        """
+        data = new.model_dump() if isinstance(new, ControllerConfig) else new
+        try:
+            new = ControllerConfig.model_validate(data)
+        except ValidationError as err:
+            raise ValueError("controller: " + "; ".join(error_lines(err))) from None
+        live, fixed = changed_paths(self.config, new)
+        if fixed:
+            raise ValueError(f"controller: {', '.join(fixed)} cannot change in flight (fixed at construction)")
+        channels = new.channels.ordered()
+        replaced = {(j, column): value
+                    for j, (was, now) in enumerate(zip(self.config.channels.ordered(), channels))
+                    for column, (before, value) in enumerate(zip(was.gains.as_tuple(), now.gains.as_tuple()))
+                    if value != before}
+        self.pid.retune([ch.gain_min.as_tuple() for ch in channels], [ch.gain_max.as_tuple() for ch in channels],
+                        _memory_factors(new), replaced)
+        for law in self.pid.laws:
+            law.reconfigure([channels[j].adaptation for j in law.channels], new.sensitivity_clip)
+        self.guidance.reconfigure(new.guidance)
+        self.airspeed.retune(new.airspeed_filter_s)
+        self.config = new
+        return live
+
+    def reseed(self, channels: Sequence[str] | None = None, u=None) -> None:
+        """Restart the PID error history of the named ``channels`` (CHANNELS names, None = all)
+        from the next error, and with ``u`` (one value per channel named, or the (4,) command
+        for all) also their output: see :meth:`AdaptiveIncrementalPID.reseed`. Call it between
+        steps, e.g. when a mode change switches the guidance."""
+        if channels is None:
+            self.pid.reseed(None, u)
+            return
+        unknown = [name for name in channels if name not in CHANNELS]
+        if unknown or isinstance(channels, str):
+            raise ValueError(f"channels: a list of names among {CHANNELS}, got {channels!r}")
+        self.pid.reseed([CHANNELS.index(name) for name in channels], u)
+
     def channel_sensitivity(self, sensitivity: np.ndarray) -> np.ndarray:
-        """(4,) s_j = sign_j * d(y_hat[row_j])/d(u_j); the PID bank screens and clips it."""
-        return sensitivity.take(self._sensitivity_index) * self._sensitivity_signs
+        """(4,) s_j = sign_j * d(y_hat[row_j])/d(u_j); the channel's adaptation law screens it."""
+        s = sensitivity.take(self._sensitivity_index)
+        return s if self._sensitivity_signs is None else s * self._sensitivity_signs
 
     def _channel_errors(self, signals: Mapping[str, float]) -> np.ndarray:
         """(4,) e_j = sum_i w_ji * signal_i over the channel's terms (a plain loop: 4 x 2-3 terms)."""

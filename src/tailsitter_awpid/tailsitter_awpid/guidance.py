@@ -9,7 +9,9 @@ see reference-minus-measurement errors.
 :data:`GUIDANCE` maps each ``kind`` of the config's discriminated union to its class; a new
 kind is one config model in ``config.Guidance`` plus one class here, registered in the table.
 Every class is built as ``cls(cfg, gravity_mps2, dt_s)`` and implements
-``reference(t, p_ned, v_ned, e, Va, alpha) -> Reference``, one call per step.
+``reference(t, p_ned, v_ned, e, Va, alpha) -> Reference``, one call per step, and
+``reconfigure(cfg)``: new setpoints, gains and limits of the same kind between two steps,
+keeping the latches (start position, heading, profile state).
 """
 from __future__ import annotations
 
@@ -23,9 +25,10 @@ from .config import (BackTransitionGuidance, CruiseGuidance, CruisePitchLoop, Fr
 from .route import PathTracker, build_path
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class Reference:
-    """What the controller tracks at one instant (SI units, NED, body FRD -> NED quaternion)."""
+    """What the controller tracks at one instant (SI units, NED, body FRD -> NED quaternion).
+    A value: read it, do not change it (not frozen: that would cost about 1 us per step)."""
 
     p_ned: Vec3  # m
     v_ned: Vec3  # m/s
@@ -132,6 +135,16 @@ class HoverGuidance:
         self.h0: float | None = None  # m, the altitude at the first call
         self.motor_cut = False
 
+    def reconfigure(self, cfg: TakeoffGuidance | LandingGuidance) -> None:
+        """New values between two steps: a new ``outer.heading_rad`` becomes the heading
+        reference at once; the vertical profile goes on from where it is, with the new rates."""
+        if cfg.outer.heading_rad != self.cfg.outer.heading_rad:
+            self.heading = cfg.outer.heading_rad
+            self.upright = upright(self.heading)
+        if self.profile is not None:
+            self.profile.accel = cfg.climb_accel_mps2
+        self.cfg = cfg
+
     def _climb_command(self, h_ref: float) -> float:
         """Climb-rate command (m/s, up positive) at the reference altitude ``h_ref`` (m)."""
         raise NotImplementedError
@@ -231,9 +244,20 @@ class CruiseHoldGuidance:
     def __init__(self, cfg: CruisePitchLoop, gravity: float, dt: float) -> None:
         self.cfg = cfg
         self.gravity = gravity
+        self.dt = dt
         self.start: tuple[float, Vec3, float, float] | None = None  # t0, p0, h0, psi0
-        self.pitch_gain = dt / (cfg.pitch_filter_s + dt)  # 1 = no filter
         self.pitch_offset: float | None = None  # rad, the low-passed offset
+        self.speed_before: float | None = None  # m/s, the track's speed until an airspeed change
+        self.reconfigure(cfg)
+
+    def reconfigure(self, cfg: CruiseGuidance) -> None:
+        """New values between two steps; the latched start altitude and heading are kept, and
+        after a new ``airspeed_mps`` the reference position goes on along the track from where
+        it is at the next step (no jump)."""
+        if self.start is not None and self.speed_before is None and cfg.airspeed_mps != self.cfg.airspeed_mps:
+            self.speed_before = self.cfg.airspeed_mps
+        self.cfg = cfg
+        self.pitch_gain = self.dt / (cfg.pitch_filter_s + self.dt)  # 1 = no filter
 
     def pitch_reference(self, h_ref: float, h: float, hdot: float, Va: float, e: Quat, alpha: float) -> float:
         """theta_ref (rad) of the longitudinal loop (config.CruisePitchLoop) at the measured
@@ -257,6 +281,11 @@ class CruiseHoldGuidance:
         psi = yaw_of(e)
         if self.start is None:
             self.start = (t, p_ned, -p_ned[2], psi)
+        elif self.speed_before is not None:  # re-anchor the track where the old speed took it
+            t0, p0, h_ref, psi_ref = self.start
+            run = self.speed_before * (t - t0)
+            self.start = (t, (p0[0] + run * math.cos(psi_ref), p0[1] + run * math.sin(psi_ref), p0[2]), h_ref, psi_ref)
+            self.speed_before = None
         t0, p0, h_ref, psi_ref = self.start
         theta_ref = self.pitch_reference(h_ref, -p_ned[2], -v_ned[2], Va, e, alpha)
         phi_ref = min(cfg.max_bank_rad, max(-cfg.max_bank_rad, cfg.kp_psi * wrap_angle(psi_ref - psi)))
@@ -303,6 +332,11 @@ class PitchTransition:
     def __init__(self, cfg, gravity: float, dt: float) -> None:
         self.cfg = cfg
         self.start: tuple | None = None  # t0, p0, theta0, theta1, heading, duration
+
+    def reconfigure(self, cfg) -> None:
+        """Between two steps: a transition's fields are fixed in flight (no live fields); the
+        latched start is kept."""
+        self.cfg = cfg
 
     def _latch(self, t: float, p_ned: Vec3, e: Quat) -> tuple[float, float, float, float]:
         """(theta0, theta1, heading, duration) of this transition, latched at the start."""

@@ -63,16 +63,6 @@ def belly_heading(e) -> float:
     return math.atan2(bx[1] + bz[1], bx[0] + bz[0])
 
 
-def handover(controller: Controller, command: np.ndarray) -> None:
-    """Bumpless transfer: the PIDs' output and memory at ``command`` (4,), their error history
-    restarted from the next error (e(k-1) = e(k-2) = e(k): no kick)."""
-    pid = controller.pid
-    pid.u[:] = np.clip(command, pid.u_min, pid.u_max)
-    pid.m[:] = pid.u
-    pid.e1 = pid.e2 = None
-    pid.zero_history[:] = False
-
-
 class MissionController:
     """The mission's command source: ``step(t, x13, sensitivity, air_data)`` like Controller's,
     returning :class:`MissionOutput`. ``config.guidance`` is a config.MissionGuidance."""
@@ -113,8 +103,8 @@ class MissionController:
         """Fly mode ``key`` from the next step, from ``command`` and the attitude ``e`` (None:
         the start, where the phase file's heading holds)."""
         self.controller = Controller(self._mode_config(key, e), command)
-        if e is not None:
-            handover(self.controller, command)
+        if e is not None:  # bumpless: from the command that flew, the history from the next error
+            self.controller.reseed(None, command)
         self.key = key
         self._t0: float | None = None  # s, the first step in the mode
         self._h0: float | None = None  # m, the altitude at that step
