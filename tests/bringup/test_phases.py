@@ -55,6 +55,16 @@ def test_phase_succeeds_nominal(phase):
         assert m["tracking_rms"][name] <= paper / 2, (name, m["tracking_rms"][name], paper)
 
 
+@pytest.mark.slow
+def test_mission_succeeds_nominal():
+    """Issue 14's nominal target: seed 0 meets every criterion of the mission, and the modes
+    with a paper counterpart report their tracking RMS beside it."""
+    m = run_inprocess(load_phase("mission"), seed=0).metrics
+    assert m["verdict"] == "success", criteria(m)
+    assert len(m["criteria"]) == 11 and all(c["passed"] for c in m["criteria"])
+    assert set(m["segment_tracking_rms"]) == {"takeoff", "fixed_wing", "landing"}
+
+
 # Seeds 1-4 of light turbulence + noise; the known misses stay failing in their verdicts
 # (README, Flight results; docs/control.md, Limits). strict: the day one passes, its test
 # fails until the mark is removed.

@@ -24,7 +24,7 @@ from tailsitter_sim.perturbation import Perturbation
 
 from .graph.bag import run_folder_problem
 from .flight.config import PHASES, PhaseConfigError, load_phase
-from .flight.metrics import PAPER_TABLE7, write_metrics
+from .flight.metrics import PAPER_SEGMENTS, PAPER_TABLE7, write_metrics
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 TURBULENCE = typing.get_args(SimConfig.model_fields["turbulence"].annotation)  # the schema's levels
@@ -135,6 +135,12 @@ def summary_table(metrics: dict) -> str:
         for name, value in metrics["tracking_rms"].items():
             ref = f"{paper[name]:.3f}" if name in paper else ""
             lines.append(f"{name:14s} {value:>10.4f} {ref:>10s}")
+    for mode, table in (metrics.get("segment_tracking_rms") or {}).items():
+        paper_row = PAPER_TABLE7.get(PAPER_SEGMENTS[mode], {})
+        lines += ["", f"{mode + ' RMS':14s} {'value':>10s} {'paper T7':>10s}  ({PAPER_SEGMENTS[mode]})"]
+        for name, value in table.items():
+            if name in paper_row:
+                lines.append(f"{name:14s} {value:>10.4f} {paper_row[name]:>10.3f}")
     ident = metrics.get("identification_rms") or {}
     if ident:
         names = list(next(iter(ident.values())))

@@ -29,6 +29,10 @@ from .signals import SIGNALS
 CONTACT_ALTITUDE_M = 1e-3
 """h at or below this counts as standing on the ground (pd = 0 is the ground plane)."""
 
+CLEARANCE_M = 0.5
+"""h a flight must have reached before a ground contact counts as its touchdown: the hops of
+a take-off's first steps in a gust (a mission's) are not the landing."""
+
 
 class FlightRecord:
     """Per-step arrays of one run, by signal name (flight.signals.SIGNALS): sample k = state k
@@ -116,9 +120,9 @@ def liftoff_index(rec: FlightRecord) -> int | None:
 
 
 def touchdown_index(rec: FlightRecord) -> int | None:
-    """First ground contact after having been airborne."""
-    lift = liftoff_index(rec)
-    return None if lift is None else first_contact_index(rec, lift)
+    """First ground contact after having been CLEARANCE_M above the ground."""
+    clear = np.flatnonzero(-rec.x_true[:, 2] > CLEARANCE_M)
+    return None if not len(clear) else first_contact_index(rec, int(clear[0]))
 
 
 def vertical_speed(rec: FlightRecord, k: int) -> float:
@@ -275,12 +279,11 @@ FAILURE_EVENTS = ("crash",)
 
 def tracking_window(rec: FlightRecord) -> np.ndarray:
     """Samples over which tracking RMS is taken: the whole run, up to touchdown for a landing
-    (after touchdown the vehicle stands on the ground and the profile is over)."""
+    or a mission (after touchdown the vehicle stands on the ground and the profile is over)."""
     keep = np.ones(rec.steps, dtype=bool)
-    if rec.x_true[0, 2] < -CONTACT_ALTITUDE_M:  # started airborne: stop at the first contact
-        k = first_contact_index(rec)
-        if k is not None:
-            keep[k:] = False
+    k = touchdown_index(rec)
+    if k is not None:
+        keep[k:] = False
     return keep
 
 
@@ -330,7 +333,30 @@ def compute_metrics(
     if rec.reference is not None:
         keep = tracking_window(rec)
         metrics["tracking_rms"] = {k: rms(v[keep]) for k, v in tracking_errors(rec).items()}
+        segments = segment_tracking_rms(rec)
+        if segments:  # a mission: per mode, beside the paper's phase (PAPER_SEGMENTS)
+            metrics["segment_tracking_rms"] = segments
     return metrics
+
+
+PAPER_SEGMENTS = {"takeoff": "takeoff", "fixed_wing": "cruise", "landing": "landing"}
+"""A mission's modes that have a paper counterpart (the phase whose Table 7 row they sit beside)."""
+
+
+def segment_tracking_rms(rec: FlightRecord) -> dict[str, dict[str, float]]:
+    """Tracking RMS (as ``tracking_rms``) over each mission mode with a paper counterpart
+    (PAPER_SEGMENTS; a landing's window ends at touchdown); {} without modes."""
+    errors = tracking_errors(rec)
+    out = {}
+    for mode in PAPER_SEGMENTS:
+        keep = np.zeros(rec.steps, dtype=bool)
+        for k0, k1 in mode_steps(rec, mode):
+            keep[k0:k1] = True
+        if mode == "landing" and (k := touchdown_index(rec)) is not None:
+            keep[k:] = False
+        if np.any(keep):
+            out[mode] = {name: rms(v[keep]) for name, v in errors.items()}
+    return out
 
 
 METRICS_FILE = "metrics.json"
