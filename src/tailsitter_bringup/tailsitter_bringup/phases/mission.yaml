@@ -120,7 +120,7 @@ controller:
         kind: landing
         descent_rate_mps: 0.5
         flare_altitude_m: 3.0
-        touchdown_rate_mps: 0.3
+        touchdown_rate_mps: 0.4   # m/s: 0.3 (the landing phase's) drifted > 1 m off the pad in the last metre on 12 of 100 light-turbulence seeds
         climb_accel_mps2: 3.0
         motor_cut_altitude_m: 0.0
         motor_cut_confirm_steps: 5
