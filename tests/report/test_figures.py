@@ -28,3 +28,27 @@ def test_airspeed_and_altitude_keep_the_sim_time(synthetic_run):
     assert np.array_equal(derived.t, run.state.t)
     np.testing.assert_allclose(derived.column("h"), -synthetic_run.y12[:, 2])
     np.testing.assert_allclose(derived.column("Va"), np.linalg.norm(synthetic_run.y12[:, 3:6], axis=1))
+
+
+def test_a_route_gets_its_top_view_and_modes_are_spans(tmp_path):
+    from tailsitter_bringup.analysis.bagread import Event
+    from tailsitter_bringup.analysis.figures import mode_spans
+
+    x = [0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    bag = write_bag(tmp_path / "route", {"/tailsitter/state": ("nav_msgs/msg/Odometry", qos())},
+                    [Recorded("/tailsitter/state", k, odometry(k, x)) for k in range(3)])
+    figures = all_figures(read_run(bag, progress=False), tmp_path / "fig", {}, waypoints=[(0.0, 0.0), (50.0, 0.0)])
+    assert [f.path.name for f in figures] == ["trajectory_3d.png", "route_top_view.png"]
+    events = [Event(0.0, "mode:takeoff", ""), Event(1.5, "liftoff", ""), Event(4.0, "mode:hover", "")]
+    assert mode_spans(events, 9.0) == [("takeoff", 0.0, 4.0), ("hover", 4.0, 9.0)]
+
+
+def test_the_3d_view_has_equal_scales():
+    import matplotlib.pyplot as plt
+    from tailsitter_bringup.analysis.figures import _equal_box
+
+    ax = plt.figure().add_subplot(projection="3d")
+    _equal_box(ax, np.array([[0.0, 0.0, 10.0], [200.0, 50.0, 10.01]]))  # 200 m north, 1 cm up
+    aspect = ax.get_box_aspect()  # the box's sides in proportion to the extents: 1 m is 1 m on each axis
+    np.testing.assert_allclose([aspect[0] / aspect[1], aspect[0] / aspect[2]], [4.0, 1000.0])  # z: 1e-3 of the largest
+    plt.close("all")

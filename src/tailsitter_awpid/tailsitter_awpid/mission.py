@@ -17,14 +17,14 @@ proportional or derivative kick).
 The exit conditions are checked after the step's command: a mode entered at step k flies from
 step k + 1, and its ``mode:<name>`` event is reported with step k + 1, the first step it
 flies. An abort also reports ``abort:<reason>``; in fixed-wing flight ``segment:<kind><i>``
-marks the step from which the route's segment i (``line`` or ``arc``, route.py) is followed. :class:`MissionOutput` carries the mode each
-step flew in.
+marks the step from which the route's segment i (``line`` or ``arc``, route.py) is
+followed. :class:`MissionOutput` carries the mode each step flew in.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -35,6 +35,7 @@ from .controller import Controller
 ABORT = "abort"
 ABORT_MODE_NAME = "hover"  # what an abort flies: hover holding the abort position
 MODE_EVENT, ABORT_EVENT, SEGMENT_EVENT = "mode:", "abort:", "segment:"
+"""Event prefixes: the mode flown from that step on, an abort and its reason, a route segment."""
 
 
 @dataclass(frozen=True)
@@ -131,7 +132,7 @@ class MissionController:
         elapsed, h = t - self._t0 + self.config.dt_s, -p_ned[2]  # s flown in the mode with this step
         speed = math.sqrt(v_ned[0] ** 2 + v_ned[1] ** 2 + v_ned[2] ** 2)
         ground_speed = math.hypot(v_ned[0], v_ned[1])
-        if key in (ABORT,) or (key == "landing" and self.controller._motor_cut):
+        if key in (ABORT,) or (key == "landing" and self.controller.guidance.motor_cut):
             return None, None
         mode = m.modes()[key]
         if elapsed >= mode.timeout_s - 1e-9 and key != "back_transition":

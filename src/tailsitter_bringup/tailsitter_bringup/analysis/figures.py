@@ -18,6 +18,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (backend first)
 import numpy as np  # noqa: E402
 
+from tailsitter_awpid.mission import MODE_EVENT, SEGMENT_EVENT  # noqa: E402  (a mission's modes, route segments)
 from tailsitter_bringup.analysis.bagread import Event, RunData, Series  # noqa: E402
 
 DPI = 120

@@ -19,6 +19,7 @@ from typing import Callable
 
 import numpy as np
 from tailsitter_awpid.attitude import attitude_error
+from tailsitter_awpid.mission import ABORT_EVENT, MODE_EVENT, SEGMENT_EVENT  # a mission's event prefixes
 from tailsitter_sim.frames import STATE_NAMES, rotation_body_to_ned, state12_from_x13
 from tailsitter_wnn_id.evaluation import PAPER_TABLE7, rms_after_warmup  # the one copy of Table 7
 
@@ -168,11 +169,6 @@ def _touchdown_tilt(rec: FlightRecord, c) -> float:
 def _bounce(rec: FlightRecord, c) -> float:
     k = touchdown_index(rec)
     return float("inf") if k is None else float(np.max(-rec.x_true[k:, 2])) + 0.0  # no "-0.0"
-
-
-MODE_EVENT, ABORT_EVENT, SEGMENT_EVENT = "mode:", "abort:", "segment:"
-"""Event prefixes of a mission (tailsitter_awpid.mission): the mode (segment of the route)
-flown from that step on, and an abort with its reason."""
 
 
 def intervals(rec: FlightRecord, prefix: str) -> list[tuple[str, int, int]]:
