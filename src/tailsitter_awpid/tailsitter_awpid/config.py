@@ -392,14 +392,13 @@ class FixedWingMode(Mode):
 class BackTransitionMode(Mode):
     """Started distance_m = V^2 / (2 deceleration_mps2) + margin_m before the pad (V the route's
     airspeed); done once the pitch-up is over and the ground speed <= exit_ground_speed_mps, or
-    after duration_s (PX4 VT_B_TRANS_DUR); aborts once the altitude is max_altitude_loss_m
-    below the start (quad-chute). timeout_s is not used: the duration ends it."""
+    at timeout_s, which here ends the mode normally (PX4 VT_B_TRANS_DUR) instead of aborting;
+    aborts once the altitude is max_altitude_loss_m below the start (quad-chute)."""
 
     guidance: BackTransitionGuidance
     deceleration_mps2: float = Field(gt=0, description="m/s^2, the mean deceleration measured in the back transition")
     margin_m: float = Field(ge=0)
     exit_ground_speed_mps: float = Field(gt=0)
-    duration_s: float = Field(gt=0)
     max_altitude_loss_m: float = Field(gt=0)
 
     def distance_m(self, airspeed_mps: float) -> float:

@@ -157,7 +157,7 @@ class MissionController:
             if h < self._h0 - mode.max_altitude_loss_m:
                 return ABORT, "back_transition_altitude_loss"
             slow = elapsed >= mode.guidance.pitch_up_s - 1e-9 and ground_speed <= mode.exit_ground_speed_mps
-            return ("hover" if slow or elapsed >= mode.duration_s - 1e-9 else None), None
+            return ("hover" if slow or elapsed >= mode.timeout_s - 1e-9 else None), None  # its timeout ends it
         if key == "hover":
             near = math.hypot(p_ned[0] - self.pad[0], p_ned[1] - self.pad[1]) <= mode.capture_radius_m
             ok = near and speed <= mode.speed_tolerance_mps

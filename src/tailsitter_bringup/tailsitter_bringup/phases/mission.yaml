@@ -88,11 +88,10 @@ controller:
           - {pn: 0.0, pe: 0.0}   # the pad: the back transition starts before it
     back_transition:
       channels: transition
-      timeout_s: 20.0             # not used: duration_s ends the back transition
+      timeout_s: 8.0              # s, PX4 VT_B_TRANS_DUR-like: ends the back transition (no abort)
       deceleration_mps2: 1.0
       margin_m: 0.0
       exit_ground_speed_mps: 1.5     # m/s: in light turbulence the hover's own ground speed reaches 1 m/s
-      duration_s: 8.0             # s, PX4 VT_B_TRANS_DUR-like
       max_altitude_loss_m: 3.0
       guidance:
         kind: back_transition
@@ -112,7 +111,7 @@ controller:
         approach_speed_mps: 1.5
         climb_rate_mps: 1.0
         climb_accel_mps2: 0.5
-        outer: {kp_pos: 4.0, kd_pos: 3.5, max_tilt_rad: 0.3, heading_rad: 0.0, heading_rate_rps: 1.0}
+        outer: {kp_pos: 4.0, kd_pos: 3.5, max_tilt_rad: 0.3, heading_rad: 0.0, heading_rate_rps: 1.0}  # heading: the belly's at the entry
     landing:
       channels: default
       timeout_s: 60.0
@@ -134,7 +133,7 @@ controller:
         approach_speed_mps: 1.0
         climb_rate_mps: 1.0
         climb_accel_mps2: 0.5
-        outer: {kp_pos: 4.0, kd_pos: 3.5, max_tilt_rad: 0.3, heading_rad: 0.0, heading_rate_rps: 1.0}
+        outer: {kp_pos: 4.0, kd_pos: 3.5, max_tilt_rad: 0.3, heading_rad: 0.0, heading_rate_rps: 1.0}  # heading: the belly's at the entry
   channels:                # the hover set: takeoff.yaml's
     delta_a:               # u1: rotation about body x = about the vertical in hover (heading)
       error: {phi: 1.0, p: 0.2}
@@ -255,7 +254,7 @@ criteria:
   back_transition_altitude_loss: {threshold: 1.0}
   transition_min_height: {minimum: 5.0}              # m above the ground, over both transitions
   front_transition_duration: {threshold: 10.0}       # s: guidance.front_transition.timeout_s
-  back_transition_duration: {threshold: 8.5}         # s: its duration_s 8 ends it normally (PX4 VT_B_TRANS_DUR); fails a mode that never ended
+  back_transition_duration: {threshold: 8.5}         # s: its timeout_s 8 ends it normally (PX4 VT_B_TRANS_DUR); fails a mode that never ended
   leg_cross_track_rms: {threshold: 1.0, settle_s: 5.0}   # m, straight legs, from 5 s after each leg's start
   landing_distance_from_pad: {threshold: 1.0}        # m at touchdown
   touchdown_vertical_speed: {threshold: 0.5}
