@@ -7,7 +7,7 @@ from tailsitter_sim import Plant, trim_level
 
 from tailsitter_awpid import Controller
 from tailsitter_awpid.adaptation import LAWS, FrozenGains, MitRule, make_laws
-from tailsitter_awpid.config import CHANNELS, Adaptation, ControllerConfig
+from tailsitter_awpid.config import CHANNELS, Adaptation, ControllerConfig, frozen_adaptation
 from tailsitter_awpid.pid import AdaptiveIncrementalPID
 from tailsitter_bringup.flight.config import load_phase
 
@@ -16,8 +16,9 @@ ELEVATOR = CHANNELS.index("delta_e")
 
 
 def cruise(adaptation: dict | None = None) -> ControllerConfig:
-    """The shipped cruise's controller with the ``adaptation`` of some channels replaced."""
-    data = load_phase("cruise").controller.model_dump()
+    """The shipped cruise's controller under the MIT rule on every channel (preset paper_scheme)
+    with the ``adaptation`` of some channels replaced."""
+    data = load_phase("cruise", "paper_scheme").controller.model_dump()
     for name, law in (adaptation or {}).items():
         data["channels"][name]["adaptation"] = law
     return ControllerConfig.model_validate(data)
@@ -52,7 +53,7 @@ def test_frozen_gains_fly_exactly_like_the_mit_rule_with_zero_learning_rates():
     commands_zero, _ = fly(zero)
     np.testing.assert_array_equal(commands_frozen, commands_zero)
     assert np.all(gains_frozen == gains_frozen[0])
-    commands_mit, gains_mit = fly(cruise())  # the shipped rates do move the gains and the commands
+    commands_mit, gains_mit = fly(cruise())  # the MIT rule's rates do move the gains and the commands
     assert np.any(gains_mit[-1] != gains_mit[0]) and np.any(commands_mit != commands_frozen)
 
 
@@ -96,3 +97,14 @@ def test_a_channel_may_have_only_one_law():
     with pytest.raises(ValueError, match="laws"):
         AdaptiveIncrementalPID(gains=[(1, 0, 0)], gain_min=[(0, 0, 0)], gain_max=[(2, 2, 2)], u_min=[-1],
                                u_max=[1], u_initial=[0], laws=[FrozenGains([0]), MitRule([0], [(1, 1, 1)])])
+
+
+def test_frozen_adaptation_sets_law_none_on_every_channel_and_changes_nothing_else():
+    cfg = cruise({"delta_t": {"law": "lyapunov", "rates": {"kp": 0.01, "ki": 0.0, "kd": 0.0},
+                              "error_scale": 0.3, "leakage": 0.001}})
+    frozen = frozen_adaptation(cfg)
+    assert [ch.adaptation.law for ch in frozen.channels.ordered()] == ["none"] * 4
+    for before, after in zip(cfg.channels.ordered(), frozen.channels.ordered()):
+        assert before.model_copy(update={"adaptation": after.adaptation}) == after
+    _, gains = fly(frozen)
+    assert np.all(gains == gains[0])
