@@ -92,3 +92,10 @@ def test_the_mission_flies_its_modes_in_order_and_a_timeout_aborts_to_hover():
     no_abort = next(c for c in aborted.metrics["criteria"] if c["name"] == "no_abort")
     assert not no_abort["passed"] and aborted.metrics["verdict"] == "failed"
     assert not aborted.record.events or all(name != "crash" for _, name in aborted.record.events)
+
+
+def test_freezing_the_mission_freezes_every_channel_set():
+    from tailsitter_awpid.config import frozen_adaptation
+    frozen = frozen_adaptation(load_phase("mission").controller)
+    sets = [frozen.channels, *frozen.channel_sets.values()]
+    assert len(sets) == 3 and all(ch.adaptation.law == "none" for s in sets for ch in s.ordered())

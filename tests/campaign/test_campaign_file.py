@@ -36,7 +36,7 @@ def write(tmp_path: Path, **keys) -> Path:
     ({"overrides": {"sim": {"turbulence": "light"}}}, "overrides: sets sim.turbulence, which the campaign's axes set"),
     ({"variants": {"v": {"overrides": {"sim": {"sensor_noise": {"enabled": True}}}}}},
      "variants.v.overrides: sets sim.sensor_noise.enabled"),
-    ({"phases": ["mission"]}, "overrides (phase mission): phase 'mission': neither one of"),
+    ({"phases": ["aerobatics"]}, "overrides (phase aerobatics): phase 'aerobatics': neither one of"),  # no such phase
     ({"variants": {"bad name": {}}}, "variants: name 'bad name' must match"),
     ({"phases": ["identification"], "variants": {"f": {"freeze_adaptation": True}}},
      "variants.f (phase identification): freeze_adaptation: the identification phase has no controller"),

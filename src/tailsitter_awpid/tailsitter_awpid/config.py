@@ -559,11 +559,13 @@ class ControllerConfig(StrictModel):
 
 
 def frozen_adaptation(config: ControllerConfig) -> ControllerConfig:
-    """``config`` with ``adaptation: {law: none}`` on every channel: the same controller with its
-    gains held where they start (a campaign's ``freeze_adaptation: true`` variant)."""
+    """``config`` with ``adaptation: {law: none}`` on every channel (of every channel set, in a
+    mission): the same controller with its gains held where they start (a campaign's
+    ``freeze_adaptation: true`` variant)."""
     data = config.model_dump()
-    for channel in data["channels"].values():
-        channel["adaptation"] = {"law": "none"}
+    for channels in (data["channels"], *data["channel_sets"].values()):
+        for channel in channels.values():
+            channel["adaptation"] = {"law": "none"}
     return ControllerConfig.model_validate(data)
 
 
