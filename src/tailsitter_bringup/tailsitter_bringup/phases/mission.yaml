@@ -37,7 +37,7 @@ controller:
     kind: mission
     pad: {pn: 0.0, pe: 0.0, h_m: 0.0}
     takeoff:
-      channels: default         # the hover set (controller.channels, as takeoff.yaml)
+      channels: default         # the hover set (controller.channels)
       timeout_s: 40.0
       altitude_tolerance_m: 0.5   # m: light turbulence moves the hover by a few tenths
       speed_tolerance_mps: 0.8
@@ -134,7 +134,7 @@ controller:
         climb_rate_mps: 1.0
         climb_accel_mps2: 0.5
         outer: {kp_pos: 4.0, kd_pos: 3.5, max_tilt_rad: 0.3, heading_rad: 0.0, heading_rate_rps: 1.0}  # heading: the belly's at the entry
-  channels:                # the hover set: takeoff.yaml's
+  channels:                # the hover set: takeoff.yaml's gains, each channel adapting by the MIT rule (eqs 33-35; the mission was tuned with it)
     delta_a:               # u1: rotation about body x = about the vertical in hover (heading)
       error: {phi: 1.0, p: 0.2}
       gains: {kp: 1.1, ki: 0.011, kd: 0.0}
@@ -209,7 +209,7 @@ controller:
         limits: [-0.4, 0.4]
         sensitivity_output: r
         sensitivity_sign: 1
-    fixed_wing:            # cruise.yaml's
+    fixed_wing:            # cruise.yaml's gains, MIT rule as above
       delta_a:               # u1: roll
         error: {phi: 1.0, p: 0.2}
         gains: {kp: 1.1, ki: 0.011, kd: 0.0}
