@@ -98,4 +98,4 @@ def test_freezing_the_mission_freezes_every_channel_set():
     from tailsitter_awpid.config import frozen_adaptation
     frozen = frozen_adaptation(load_phase("mission").controller)
     sets = [frozen.channels, *frozen.channel_sets.values()]
-    assert len(sets) == 3 and all(ch.adaptation.law == "none" for s in sets for ch in s.ordered())
+    assert len(sets) == 4 and all(ch.adaptation.law == "none" for s in sets for ch in s.ordered())

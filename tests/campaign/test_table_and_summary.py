@@ -127,3 +127,10 @@ def test_summary_of_a_written_table(tmp_path):
     text = summary_markdown(df, campaign, 2)
     assert "2 of 2 runs in runs.csv" in text and "1 error" in text
     assert "| cruise  | none         | true           | nominal        | default   | 1       |" in text
+
+
+def test_the_criterion_figures_draw_each_criterions_bound_upper_or_lower():
+    from tailsitter_bringup.campaign.figures import thresholds
+    limits = thresholds([load_phase("mission")])
+    assert limits["mission", "transition_min_height"] == 5.0  # a lower bound (MinimumCriterion)
+    assert limits["mission", "landing_distance_from_pad"] == 1.0

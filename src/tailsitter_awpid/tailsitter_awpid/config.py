@@ -15,6 +15,7 @@ until its consumer handles a change.
 """
 from __future__ import annotations
 
+import math
 from typing import Annotated, ClassVar, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -27,15 +28,17 @@ CHANNELS = ("delta_a", "delta_e", "delta_t", "delta_r")
 Y12_NAMES = ("pn", "pe", "pd", "u", "v", "w", "p", "q", "r", "phi", "theta", "psi")
 """The paper's output vector; the identifier's sensitivity rows are in this order."""
 
-ERROR_NAMES = Y12_NAMES + ("Va", "h", "hdot")
+ERROR_NAMES = Y12_NAMES + ("Va", "h", "E", "hdot")
 """Signals a channel's error can be built from (reference minus measurement).
 
 pn pe pd: NED position (m); u v w: body FRD velocity (m/s); p q r: body rates (rad/s);
 phi theta psi: body-axis components (about body x, y, z) of the quaternion attitude error
 (rad), equal to the Euler-angle errors for small errors in level flight and free of the
 Euler singularity at theta = 90 deg; Va: airspeed (m/s, the measured air data through
-airspeed.ComplementaryAirspeed); h: altitude (m); hdot: climb rate (m/s, up positive, NED
--vd), the vertical speed whatever the attitude (body u is the climb rate only in hover).
+airspeed.ComplementaryAirspeed); h: altitude (m); E: specific total energy as a height (m),
+(h_ref - h) + (Va_ref^2 - Va^2) / (2 g), what TECS's throttle tracks; hdot: climb rate (m/s,
+up positive, NED -vd), the vertical speed whatever the attitude (body u is the climb rate
+only in hover).
 """
 
 ErrorName = Literal[ERROR_NAMES]  # the schema's names, generated from the one declaration
@@ -176,6 +179,46 @@ class Channels(StrictModel):
         return [getattr(self, name) for name in CHANNELS]
 
 
+class WindEstimator(StrictModel):
+    """``controller.wind``: how the wind is estimated (wind.py). ``air_data``: the wind
+    triangle of the pitot-static airspeed and vanes against the inertial velocity (cruise);
+    ``hover_force``: the aerodynamic acceleration seen in the lean it takes to hold position,
+    turned into a wind through the hover drag |a| = k |w|^2 (take-off, landing)."""
+
+    source: Literal["air_data", "hover_force"] = "air_data"
+    filter_s: float = Field(1.0, gt=0, description="s, time constant of the estimate (hover: of the observer's double pole)")
+    hover_drag_per_mass_per_m: float = Field(
+        0.3, gt=0, description="1/m, k of |a_w| = k |w|^2 in hover (vbat broadside: 0.45 N/(m/s)^2 / 1.5 kg)")
+
+
+class HoverWind(StrictModel):
+    """``outer.wind``: hover guidance in wind (guidance.py).
+
+    The estimated aerodynamic acceleration a_w is cancelled by lean (``feedforward``, share
+    0..1); the lean limit follows the wind: min(max_lean_rad, max(outer.max_tilt_rad,
+    atan(|a_w| / g) + lean_margin_rad)), so the position feedback keeps lean_margin_rad of
+    authority beyond what the wind takes. The position gains trade drift against that lean
+    explicitly (LQR of the double integrator p'' = g theta with Bryson's weights: a drift of
+    drift_scale_m costs as much as a feedback lean of lean_margin_rad): kp_pos = g
+    lean_margin_rad / drift_scale_m, kd_pos = sqrt(2 kp_pos). ``weathervane`` turns the heading reference (at most
+    weathervane_rate_rps, while |a_w| > weathervane_min_accel_mps2) so that the belly
+    (``belly``: the lean goes through the elevator) or the span (``span``: through the rudder)
+    faces the wind; ``off`` keeps outer.heading_rad.
+    """
+
+    feedforward: float = Field(1.0, ge=0, le=1, description="share of the estimated wind acceleration cancelled by lean")
+    lean_margin_rad: float = Field(gt=0, description="rad of lean beyond the wind's lean left to the position feedback")
+    drift_scale_m: float = Field(gt=0, description="m of drift that weighs as much as lean_margin_rad of lean (LQR)")
+    max_lean_rad: float = Field(gt=0, lt=1.2, description="rad, cap of the wind-following lean limit")
+    weathervane: Literal["off", "belly", "span"] = "off"
+    weathervane_rate_rps: float = Field(0.5, gt=0, description="rad/s, fastest turn of the heading reference")
+    weathervane_min_accel_mps2: float = Field(
+        0.3, ge=0, description="m/s^2: below this estimated wind acceleration the heading holds")
+    live_fields: ClassVar[frozenset[str]] = frozenset(
+        {"feedforward", "lean_margin_rad", "drift_scale_m", "max_lean_rad", "weathervane", "weathervane_rate_rps",
+         "weathervane_min_accel_mps2"})
+
+
 class HoverOuterLoop(StrictModel):
     """Hover (body x vertical): horizontal position error -> tilt of the thrust axis.
 
@@ -187,16 +230,37 @@ class HoverOuterLoop(StrictModel):
     in hover) instead of the rudder (14).
     """
 
-    kp_pos: float = Field(ge=0, description="1/s^2")
-    kd_pos: float = Field(ge=0, description="1/s")
+    kp_pos: float | None = Field(None, ge=0, description="1/s^2 (without ``wind``; with it, from the LQR)")
+    kd_pos: float | None = Field(None, ge=0, description="1/s (without ``wind``; with it, from the LQR)")
     max_tilt_rad: float = Field(gt=0, lt=1.2)
     heading_rad: float = Field(0.0, description="direction the belly (body z) faces in hover")
     heading_rate_rps: float = Field(
         0.0, ge=0, description="rad/s; > 0 turns the belly toward the demanded acceleration's line (0 = fixed)")
     heading_steer_accel_mps2: float = Field(
         0.5, gt=0, description="m/s^2: below this horizontal demand the heading reference holds")
+    wind: HoverWind | None = Field(None, description="wind feed-forward, wind-following lean limit, weathervane")
     live_fields: ClassVar[frozenset[str]] = frozenset(
-        {"kp_pos", "kd_pos", "max_tilt_rad", "heading_rad", "heading_rate_rps", "heading_steer_accel_mps2"})
+        {"kp_pos", "kd_pos", "max_tilt_rad", "heading_rad", "heading_rate_rps", "heading_steer_accel_mps2", "wind"})
+
+    @model_validator(mode="after")
+    def _position_gains(self) -> "HoverOuterLoop":
+        given = self.kp_pos is not None, self.kd_pos is not None
+        if self.wind is None and not all(given):
+            raise ValueError("kp_pos and kd_pos are required without wind (with wind they follow from its LQR)")
+        if self.wind is not None and any(given):
+            raise ValueError("kp_pos, kd_pos: with wind the position gains follow from wind.drift_scale_m and "
+                             "wind.lean_margin_rad (LQR); give one or the other")
+        if self.wind is not None and self.wind.weathervane != "off" and self.heading_rate_rps > 0:
+            raise ValueError("heading_rate_rps > 0 steers the heading along the demand; "
+                             "wind.weathervane steers it along the wind: choose one")
+        return self
+
+    def position_gains(self, gravity: float) -> tuple[float, float]:
+        """(kp_pos 1/s^2, kd_pos 1/s): as given, or with ``wind`` the LQR's (class docstring of HoverWind)."""
+        if self.wind is None:
+            return self.kp_pos, self.kd_pos
+        kp = gravity * self.wind.lean_margin_rad / self.wind.drift_scale_m
+        return kp, math.sqrt(2.0 * kp)
 
 
 class TakeoffGuidance(StrictModel):
@@ -220,7 +284,9 @@ class LandingGuidance(StrictModel):
     that sensor noise near the ground does not cut it early) the throttle is cut to its
     lower limit and adaptation stops. Below upright_altitude_m (measured) the lean is limited
     to upright_max_tilt_rad: the vehicle stands up for the touchdown (tilt criterion) and
-    drifts for that short time.
+    drifts for that short time. With upright_rate_rps the stand-up starts higher in wind:
+    below max(upright_altitude_m, touchdown_rate_mps (lean_w - upright_max_tilt_rad) /
+    upright_rate_rps), lean_w = atan(|a_w| / g) the lean the estimated wind takes.
     """
 
     kind: Literal["landing"]
@@ -235,44 +301,76 @@ class LandingGuidance(StrictModel):
     upright_max_tilt_rad: float = Field(0.1, ge=0, description="rad, lean limit for the touchdown")
     hold_position: tuple[float, float] | None = Field(
         None, description="NED north, east (m) held over the descent (the pad); None: the start position")
+    upright_rate_rps: float | None = Field(
+        None, gt=0, description="rad/s the vehicle stands up at against the wind: the stand-up starts high enough "
+                                "to take the wind's lean off at this rate (None: at upright_altitude_m only)")
     outer: HoverOuterLoop
     live_fields: ClassVar[frozenset[str]] = frozenset(
         {"descent_rate_mps", "flare_altitude_m", "touchdown_rate_mps", "climb_accel_mps2",
          "motor_cut_altitude_m", "motor_cut_confirm_steps", "upright_altitude_m", "upright_max_tilt_rad",
-         "outer"})
+         "upright_rate_rps", "outer"})
 
 
-class CruisePitchLoop(StrictModel):
-    """Level flight's longitudinal outer loop (guidance.CruiseHoldGuidance.pitch_reference):
+class PitchLoop(StrictModel):
+    """What every level flight's longitudinal loop shares (guidance.CruiseHoldGuidance.pitch_reference).
 
-    theta_ref = theta_trim + kp_h (h_ref - h) - kd_h hdot - kp_Va (Va_ref - Va) (the offset
-    limited, then low-passed with time constant pitch_filter_s), and never more than
-    theta + (max_alpha_rad - alpha) with alpha the measured angle of attack (a stall limiter).
+    The pitch reference is theta_trim + an offset of the kind's outer loop (limited to
+    max_pitch_offset_rad, then low-passed with time constant pitch_filter_s), and never more
+    than theta + (max_alpha_rad - alpha) with alpha the measured angle of attack (a stall
+    limiter).
     """
 
     airspeed_mps: float = Field(gt=0)
     theta_trim_rad: float
-    kp_h: float = Field(ge=0, description="rad/m")
-    kd_h: float = Field(ge=0, description="rad s/m")
-    kp_Va: float = Field(ge=0, description="rad of nose-down per m/s of airspeed deficit")
     max_pitch_offset_rad: float = Field(gt=0)
     pitch_filter_s: float = Field(
         0.0, ge=0, description="s, first-order low-pass of the pitch offset (0 = none): a smoother reference")
     max_alpha_rad: float = Field(gt=0, description="stall limiter on the pitch reference")
+    live_fields: ClassVar[frozenset[str]] = frozenset(
+        {"airspeed_mps", "theta_trim_rad", "max_pitch_offset_rad", "pitch_filter_s", "max_alpha_rad"})
 
 
-class CruiseGuidance(CruisePitchLoop):
-    """Straight and level: hold airspeed, the start altitude and heading.
+class LevelFlight(PitchLoop):
+    """What every straight-and-level cruise shares: airspeed, start altitude and heading held;
+    the pitch loop of :class:`PitchLoop`, phi_ref = kp_psi * wrap(psi_ref - psi) (limited)."""
 
-    The pitch loop of :class:`CruisePitchLoop`; phi_ref = kp_psi * wrap(psi_ref - psi) (limited).
-    """
-
-    kind: Literal["cruise"]
     kp_psi: float = Field(ge=0, description="rad/rad")
     max_bank_rad: float = Field(gt=0)
-    live_fields: ClassVar[frozenset[str]] = frozenset(
-        {"airspeed_mps", "theta_trim_rad", "kp_h", "kd_h", "kp_Va", "max_pitch_offset_rad",
-         "pitch_filter_s", "max_alpha_rad", "kp_psi", "max_bank_rad"})
+    live_fields: ClassVar[frozenset[str]] = PitchLoop.live_fields | {"kp_psi", "max_bank_rad"}
+
+
+class CruiseGuidance(LevelFlight):
+    """Cruise with the pitch offset kp_h (h_ref - h) - kd_h hdot - kp_Va (Va_ref - Va)."""
+
+    kind: Literal["cruise"]
+    kp_h: float = Field(ge=0, description="rad/m")
+    kd_h: float = Field(ge=0, description="rad s/m")
+    kp_Va: float = Field(ge=0, description="rad of nose-down per m/s of airspeed deficit")
+    live_fields: ClassVar[frozenset[str]] = LevelFlight.live_fields | {"kp_h", "kd_h", "kp_Va"}
+
+
+class EnergyBalance(StrictModel):
+    """The pitch loop of total-energy control (TECS): the pitch flies the energy balance, the
+    throttle channel the total energy (its error signal ``E``, config.ERROR_NAMES).
+
+    Specific energies as heights (m): potential h, kinetic Va^2 / (2 g). With the speed weight
+    w (0: the pitch holds height only, 2: speed only, 1: both alike) the balance error is
+    B = (2 - w) (h_ref - h) - w (Va_ref^2 - Va^2) / (2 g), and the pitch offset
+    kp_balance B - kd_balance (2 - w) hdot (the kinetic rate is left out: the derivative of
+    the measured airspeed is noise).
+    """
+
+    speed_weight: float = Field(ge=0, le=2, description="w: 0 pitch for height only, 2 for speed only")
+    kp_balance: float = Field(ge=0, description="rad of pitch per m of energy-balance error")
+    kd_balance: float = Field(ge=0, description="rad s/m, damping on the climb rate")
+    live_fields: ClassVar[frozenset[str]] = frozenset({"speed_weight", "kp_balance", "kd_balance"})
+
+
+class TECSCruiseGuidance(LevelFlight, EnergyBalance):
+    """Straight-and-level cruise by total-energy control (:class:`EnergyBalance`)."""
+
+    kind: Literal["cruise_tecs"]
+    live_fields: ClassVar[frozenset[str]] = LevelFlight.live_fields | EnergyBalance.live_fields
 
 
 class Waypoint(StrictModel):
@@ -284,16 +382,19 @@ class Waypoint(StrictModel):
     turn_radius_m: float = Field(0.0, ge=0)
 
 
-class RouteGuidance(CruisePitchLoop):
+class RouteGuidance(PitchLoop, EnergyBalance):
     """Level flight along straight legs between waypoints, each corner flown as an arc of the
-    point's turn radius (route.py), altitude_m held by the pitch loop of :class:`CruisePitchLoop`.
+    point's turn radius (route.py), altitude_m held by the cruise's total-energy control
+    (:class:`EnergyBalance` on the pitch loop of :class:`PitchLoop`; the throttle channel
+    tracks ``E``).
 
     Lateral guidance (L1, Park et al. 2004): the reference point lies l1_distance_m ahead on
     the path; eta = wrap(chi_path - chi) - asin(cross_track / l1_distance_m) (chi: the course
     over ground), the lateral acceleration a = V^2 kappa + 2 V^2 sin(eta) / L1 (kappa the
     path's curvature), bank phi_ref = atan(a / g) limited to max_bank_rad; the yaw reference
     leads the measured heading by eta (limited to max_yaw_lead_rad), so the rudder helps the
-    course and never holds a crab against the wind.
+    course and never holds a crab against the wind. Nothing is live: the mission builds each
+    mode's controller at the mode's entry and changes none in flight.
     """
 
     kind: Literal["route"]
@@ -302,6 +403,7 @@ class RouteGuidance(CruisePitchLoop):
     l1_distance_m: float = Field(gt=0, description="m, look-ahead of the L1 law")
     max_bank_rad: float = Field(gt=0, lt=1.2)
     max_yaw_lead_rad: float = Field(gt=0, description="rad, limit of the yaw reference's lead on the heading")
+    live_fields: ClassVar[frozenset[str]] = frozenset()
 
 
 class TransitionLateralLoop(StrictModel):
@@ -356,8 +458,8 @@ class HoverHoldGuidance(StrictModel):
 
 
 ModeGuidance = Annotated[
-    Union[TakeoffGuidance, LandingGuidance, CruiseGuidance, RouteGuidance, FrontTransitionGuidance,
-          BackTransitionGuidance, HoverHoldGuidance], Field(discriminator="kind")
+    Union[TakeoffGuidance, LandingGuidance, CruiseGuidance, TECSCruiseGuidance, RouteGuidance,
+          FrontTransitionGuidance, BackTransitionGuidance, HoverHoldGuidance], Field(discriminator="kind")
 ]
 """The guidance of one flight mode (guidance.GUIDANCE has a class for each kind)."""
 
@@ -381,10 +483,12 @@ class Pad(StrictModel):
 
 class Mode(StrictModel):
     """One flight mode of the mission: its guidance, the channel set that flies it (a name of
-    controller.channel_sets, or ``default`` for controller.channels) and its timeout (s from
-    entering the mode; reaching it aborts the mission)."""
+    controller.channel_sets, or ``default`` for controller.channels), its wind estimator
+    (None: controller.wind; hover modes estimate from the hover force, level flight from the
+    air data) and its timeout (s from entering the mode; reaching it aborts the mission)."""
 
     channels: str = "default"
+    wind: WindEstimator | None = None
     timeout_s: float = Field(gt=0)
 
 
@@ -421,8 +525,9 @@ class FixedWingMode(Mode):
 
 
 class BackTransitionMode(Mode):
-    """Started distance_m = V^2 / (2 deceleration_mps2) + margin_m before the pad (V the route's
-    airspeed); done once the pitch-up is over and the ground speed <= exit_ground_speed_mps, or
+    """Started distance_m = V^2 / (2 deceleration_mps2) + margin_m before the pad, V the measured
+    ground speed (PX4 VT_B_DEC_MSS-like: a tailwind starts it earlier; the configuration check
+    takes the route's airspeed, calm air); done once the pitch-up is over and the ground speed <= exit_ground_speed_mps, or
     at timeout_s, which here ends the mode normally (PX4 VT_B_TRANS_DUR) instead of aborting;
     aborts once the altitude is max_altitude_loss_m below the start (quad-chute)."""
 
@@ -431,10 +536,14 @@ class BackTransitionMode(Mode):
     margin_m: float = Field(ge=0)
     exit_ground_speed_mps: float = Field(gt=0)
     max_altitude_loss_m: float = Field(gt=0)
+    throttle_from_hover_trim: bool = Field(
+        False, description="start the throttle from at least the hover trim (the phase's initial_command) "
+                           "instead of the level-flight throttle: the pitch-up takes the lift before the "
+                           "altitude loop brings the thrust up")
 
-    def distance_m(self, airspeed_mps: float) -> float:
-        """m before the pad at which the back transition starts."""
-        return airspeed_mps**2 / (2.0 * self.deceleration_mps2) + self.margin_m
+    def distance_m(self, speed_mps: float) -> float:
+        """m before the pad at which the back transition starts at ground speed ``speed_mps`` (m/s)."""
+        return speed_mps**2 / (2.0 * self.deceleration_mps2) + self.margin_m
 
 
 class HoverMode(Mode):
@@ -457,6 +566,7 @@ class AbortMode(StrictModel):
     """Where an abort goes: hover holding the abort position (the guidance's target is ignored)."""
 
     channels: str = "default"
+    wind: WindEstimator | None = None
     guidance: HoverHoldGuidance
 
 
@@ -496,10 +606,10 @@ MISSION_MODES = ("takeoff", "front_transition", "fixed_wing", "back_transition",
 """The mission's modes in flying order (``abort``: only after an abort)."""
 
 Guidance = Annotated[
-    Union[TakeoffGuidance, LandingGuidance, CruiseGuidance, RouteGuidance, FrontTransitionGuidance,
-          BackTransitionGuidance, HoverHoldGuidance, MissionGuidance], Field(discriminator="kind")
+    Union[TakeoffGuidance, LandingGuidance, CruiseGuidance, TECSCruiseGuidance, RouteGuidance,
+          FrontTransitionGuidance, BackTransitionGuidance, HoverHoldGuidance, MissionGuidance],
+    Field(discriminator="kind")
 ]
-
 
 
 class ControllerConfig(StrictModel):
@@ -513,6 +623,7 @@ class ControllerConfig(StrictModel):
     sensitivity_clip: float = Field(
         gt=0, description="|d(y_hat)/d(u)| is clipped to this before it drives adaptation"
     )
+    wind: WindEstimator = WindEstimator()
     guidance: Guidance
     channels: Channels
     live_fields: ClassVar[frozenset[str]] = frozenset(
@@ -555,7 +666,6 @@ class ControllerConfig(StrictModel):
     def channels_named(self, name: str) -> Channels:
         """controller.channels for ``default``, else channel_sets[name]."""
         return self.channels if name == "default" else self.channel_sets[name]
-
 
 
 def frozen_adaptation(config: ControllerConfig) -> ControllerConfig:

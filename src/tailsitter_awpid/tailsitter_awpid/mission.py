@@ -23,14 +23,13 @@ followed. :class:`MissionOutput` carries the mode each step flew in.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from .attitude import rotate
 from .config import ControllerConfig, MissionGuidance
-from .controller import Controller
+from .controller import THROTTLE, Controller, ControllerOutput
 
 ABORT = "abort"
 ABORT_MODE_NAME = "hover"  # what an abort flies: hover holding the abort position
@@ -38,16 +37,10 @@ MODE_EVENT, ABORT_EVENT, SEGMENT_EVENT = "mode:", "abort:", "segment:"
 """Event prefixes: the mode flown from that step on, an abort and its reason, a route segment."""
 
 
-@dataclass(frozen=True)
-class MissionOutput:
+@dataclass(slots=True)
+class MissionOutput(ControllerOutput):
     """A :class:`~.controller.ControllerOutput` plus ``mode``, the mode this step flew in."""
 
-    command: np.ndarray
-    reference: np.ndarray
-    gains: np.ndarray
-    errors: np.ndarray
-    events: tuple[str, ...] = ()
-    signals: Mapping[str, float] = field(default_factory=dict)
     mode: str = ""
 
 
@@ -77,9 +70,8 @@ class MissionController:
         self.key = ""  # the mode flying (config.MISSION_MODES)
         self.controller: Controller | None = None
         self._pending: list[str] = []  # events of the next step
+        self.hover_throttle = float(initial_command[THROTTLE])  # the phase's initial command: trim_hover
         self._enter("takeoff", np.asarray(initial_command, dtype=float))
-        fw = self.mission.fixed_wing.guidance
-        self.back_transition_distance_m = self.mission.back_transition.distance_m(fw.airspeed_mps)
 
     @property
     def mode(self) -> str:
@@ -98,11 +90,14 @@ class MissionController:
         elif key == ABORT:
             guidance = guidance.model_copy(update={"target": None})
         return self.config.model_copy(update={"guidance": guidance, "channels": self.config.channels_named(mode.channels),
-                                              "channel_sets": {}})
+                                              "wind": mode.wind or self.config.wind, "channel_sets": {}})
 
     def _enter(self, key: str, command: np.ndarray, e=None) -> None:
         """Fly mode ``key`` from the next step, from ``command`` and the attitude ``e`` (None:
         the start, where the phase file's heading holds)."""
+        if key == "back_transition" and self.mission.back_transition.throttle_from_hover_trim:
+            command = command.copy()  # the thrust hand-over: up to the hover trim at once
+            command[THROTTLE] = max(command[THROTTLE], self.hover_throttle)
         self.controller = Controller(self._mode_config(key, e), command)
         if e is not None:  # bumpless: from the command that flew, the history from the next error
             self.controller.reseed(None, command)
@@ -152,7 +147,8 @@ class MissionController:
                 return ABORT, "fixed_wing_altitude_loss"
             path = self.controller.guidance.path
             last = path.index == len(path.segments) - 1
-            return ("back_transition" if last and path.to_go_m <= self.back_transition_distance_m else None), None
+            brake = m.back_transition.distance_m(ground_speed)  # PX4: from the ground speed
+            return ("back_transition" if last and path.to_go_m <= brake else None), None
         if key == "back_transition":
             if h < self._h0 - mode.max_altitude_loss_m:
                 return ABORT, "back_transition_altitude_loss"
@@ -186,4 +182,5 @@ class MissionController:
             self._abort(reason, out.command, tuple(e.tolist()))
         elif key is not None:
             self._enter(key, out.command, tuple(e.tolist()))
-        return MissionOutput(out.command, out.reference, out.gains, out.errors, tuple(events), out.signals, flying)
+        return MissionOutput(out.command, out.reference, out.gains, out.errors, tuple(events), out.signals,
+                             out.wind_ned, flying)

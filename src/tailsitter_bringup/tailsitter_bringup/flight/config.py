@@ -32,6 +32,8 @@ from tailsitter_wnn_id.excitation import ExcitationConfig
 from tailsitter_wnn_id import live as wnn_id_live
 from tailsitter_wnn_id.factory import IdentifierBank, check_update_periods, identifier_configs
 
+from ..command_source import load_command_source
+
 PHASES = ("identification", "takeoff", "cruise", "landing", "mission")
 
 
@@ -109,12 +111,37 @@ class Criterion(StrictModel):
 
     threshold: float
 
+    @property
+    def limit(self) -> float:
+        """The bound the value is judged against (a figure's threshold line)."""
+        return self.threshold
+
 
 class AltitudeHoldCriterion(Criterion):
     """max |h - target_m| over the last window_s of the run."""
 
     target_m: float
     window_s: float = Field(gt=0)
+
+
+class WindTiltAllowance(StrictModel):
+    """The tilt a wind needs: the allowed tilt at each step is
+    min(cap_deg, max(threshold, atan(k |w|^2 / g) + margin_deg)), w the controller's recorded
+    horizontal wind estimate (m/s), k = lean_coefficient_per_m (|a_w| = k |w|^2, the hover
+    drag per mass: the controller's controller.wind.hover_drag_per_mass_per_m)."""
+
+    margin_deg: float = Field(gt=0, description="deg beyond the wind's lean")
+    cap_deg: float = Field(gt=0, le=25.0, description="deg, never more than this")
+    lean_coefficient_per_m: float = Field(gt=0, description="1/m, k of |a_w| = k |w|^2")
+    gravity_mps2: float = Field(9.81, gt=0)
+
+
+class TiltCriterion(Criterion):
+    """Max tilt after lift-off (deg); with ``wind``, the max of tilt minus its wind allowance
+    above ``threshold`` (WindTiltAllowance), plus ``threshold``: below ``threshold`` exactly
+    when the tilt stayed below the allowance at every step, and the plain max tilt in calm air."""
+
+    wind: WindTiltAllowance | None = None
 
 
 class RMSCriterion(Criterion):
@@ -127,6 +154,11 @@ class MinimumCriterion(StrictModel):
     """Passed when the criterion's value is above ``minimum`` (a lower bound)."""
 
     minimum: float
+
+    @property
+    def limit(self) -> float:
+        """The bound the value is judged against (a figure's threshold line)."""
+        return self.minimum
 
 
 class LegCriterion(Criterion):
@@ -141,7 +173,7 @@ class CriteriaConfig(StrictModel):
     identification_warmup_s: float = Field(2.0, ge=0, description="s excluded from identification RMS")
     altitude_hold_error: AltitudeHoldCriterion | None = None
     horizontal_drift: Criterion | None = None
-    tilt_after_liftoff: Criterion | None = None
+    tilt_after_liftoff: TiltCriterion | None = None
     rms_airspeed_error: RMSCriterion | None = None
     rms_altitude_error: RMSCriterion | None = None
     rms_roll_error: RMSCriterion | None = None
@@ -201,6 +233,9 @@ class PhaseConfig(StrictModel):
     deviations: list[str] = Field(description="every deviation from the paper's tables, and why")
     parameter_schedule: list[ParameterChange] = Field(
         default_factory=list, description="live parameter changes at sim times (flight.parameters)")
+    command_source: str | None = Field(
+        None, description="'package.module:factory' of a controller of your own, flown in process instead of "
+                          "the AWPID (tailsitter_bringup.command_source, docs/extending.md); None: the phase's own")
 
     @model_validator(mode="after")
     def _sections_match_phase(self) -> "PhaseConfig":
@@ -231,6 +266,13 @@ class PhaseConfig(StrictModel):
             if problems:
                 raise ValueError("; ".join(f"sim.{problem}" for problem in problems))
         return self
+
+    @field_validator("command_source")
+    @classmethod
+    def _command_source_imports(cls, spec: str | None) -> str | None:
+        if spec is not None:
+            load_command_source(spec)  # ValueError naming the spec: an import error, no such factory
+        return spec
 
     @model_validator(mode="after")
     def _schedule_applies(self) -> "PhaseConfig":
