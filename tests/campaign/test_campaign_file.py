@@ -70,9 +70,12 @@ def test_shipped_campaigns_validate_and_resolve():
     from tailsitter_bringup.campaign.schema import campaign_path
 
     robustness = resolve(load_campaign(campaign_path("robustness")))
-    assert len(robustness.runs) == 3 * 100 * 3  # phases x seeds x turbulence
-    assert {r.phase for r in robustness.runs} == {"takeoff", "cruise", "landing"}
+    assert len(robustness.runs) == 4 * 100 * 3  # phases x seeds x turbulence
+    assert {r.phase for r in robustness.runs} == {"takeoff", "cruise", "landing", "mission"}
     assert all(cfg.sim.sensor_noise.enabled for cfg in robustness.configs.values())
+    adaptation = resolve(load_campaign(campaign_path("adaptation")))  # the mission in every variant (issue 12)
+    assert {(r.phase, r.variant) for r in adaptation.runs if r.phase == "mission"} == {
+        ("mission", v) for v in ("adaptive", "frozen", "paper_scheme")}
     smoke = resolve(load_campaign(campaign_path("smoke")))
     assert len(smoke.runs) == 2 * 2 * 2 * 2 * 2  # phases x seeds x turbulence x perturbations x variants
 

@@ -6,7 +6,7 @@
 #   python -m tailsitter_bringup.campaign src/tailsitter_bringup/tailsitter_bringup/campaigns/adaptation.yaml
 # Units: scales dimensionless, cm0_offset dimensionless (added to C_m0), times s.
 name: adaptation
-phases: [takeoff, cruise, landing]
+phases: [takeoff, cruise, landing, mission]
 seeds: {start: 0, count: 100}     # tuning seeds only (0-99)
 turbulence: [light]
 sensor_noise: [true]
@@ -18,10 +18,11 @@ perturbations:                    # sim.perturbation keys, plus sim.faults under
   aileron_rudder_x0.5: {surface_effectiveness: {delta_a: 0.5, delta_r: 0.5}}
   cm0_offset: {cm0_offset: 0.05}  # a CG shift: as much pitching moment as 0.1 rad of elevator
   actuator_lag_50ms: {actuator_lag: {delta_a: 0.05, delta_e: 0.05, delta_t: 0.05, delta_r: 0.05}}
-  # faults at t = 10 s: mid take-off, a third into the cruise, an eighth into the landing
+  # faults at t = 10 s: mid take-off, a third into the cruise, an eighth into the landing, in the mission's climb
   thrust_fault_x0.7: {faults: [{t: 10.0, kind: thrust_scale, value: 0.7}]}
   elevator_fault_x0.5: {faults: [{t: 10.0, kind: surface_effectiveness, channel: delta_e, value: 0.5}]}
 variants:
   adaptive: {}                         # the phase files as shipped (law lyapunov on the channels it helps)
   frozen: {freeze_adaptation: true}    # the same gains, law `none` on every channel (config.frozen_adaptation)
   paper_scheme: {preset: paper_scheme} # the same gains adapted by eqs 33-35 from the wnn, as the paper prints it
+                                       # (the mission: every channel set, phases/mission.yaml)
