@@ -99,3 +99,17 @@ def test_freezing_the_mission_freezes_every_channel_set():
     frozen = frozen_adaptation(load_phase("mission").controller)
     sets = [frozen.channels, *frozen.channel_sets.values()]
     assert len(sets) == 4 and all(ch.adaptation.law == "none" for s in sets for ch in s.ordered())
+
+
+def test_the_back_transition_starts_its_throttle_from_a_share_of_the_hover_trim():
+    from tailsitter_sim.frames import quaternion_tuple_from_euler as q
+    cfg = load_phase("mission").controller
+    share = cfg.guidance.back_transition.throttle_from_hover_trim
+    assert 0.0 < share <= 1.0
+    trim = np.array([0.0, 0.0, 0.7, 0.0])
+    mission = MissionController(cfg, trim)
+    level = q(0.0, 0.02, 0.0)
+    mission._enter("back_transition", np.array([0.01, -0.02, 0.1, 0.0]), level)  # the throttle at 0.1 in level flight
+    assert mission.controller.pid.u == pytest.approx([0.01, -0.02, share * 0.7, 0.0])
+    mission._enter("back_transition", np.array([0.0, 0.0, 0.9, 0.0]), level)  # already above: kept
+    assert mission.controller.pid.u[2] == pytest.approx(0.9)

@@ -536,10 +536,10 @@ class BackTransitionMode(Mode):
     margin_m: float = Field(ge=0)
     exit_ground_speed_mps: float = Field(gt=0)
     max_altitude_loss_m: float = Field(gt=0)
-    throttle_from_hover_trim: bool = Field(
-        False, description="start the throttle from at least the hover trim (the phase's initial_command) "
-                           "instead of the level-flight throttle: the pitch-up takes the lift before the "
-                           "altitude loop brings the thrust up")
+    throttle_from_hover_trim: float = Field(
+        0.0, ge=0, le=1, description="the throttle starts from at least this share of the hover trim (the phase's "
+                                     "initial_command) instead of the level-flight throttle alone (0): the pitch-up "
+                                     "takes the lift before the altitude loop brings the thrust up")
 
     def distance_m(self, speed_mps: float) -> float:
         """m before the pad at which the back transition starts at ground speed ``speed_mps`` (m/s)."""

@@ -95,9 +95,10 @@ class MissionController:
     def _enter(self, key: str, command: np.ndarray, e=None) -> None:
         """Fly mode ``key`` from the next step, from ``command`` and the attitude ``e`` (None:
         the start, where the phase file's heading holds)."""
-        if key == "back_transition" and self.mission.back_transition.throttle_from_hover_trim:
-            command = command.copy()  # the thrust hand-over: up to the hover trim at once
-            command[THROTTLE] = max(command[THROTTLE], self.hover_throttle)
+        if key == "back_transition":  # the thrust hand-over: up to a share of the hover trim at once
+            command = command.copy()
+            share = self.mission.back_transition.throttle_from_hover_trim
+            command[THROTTLE] = max(command[THROTTLE], share * self.hover_throttle)
         self.controller = Controller(self._mode_config(key, e), command)
         if e is not None:  # bumpless: from the command that flew, the history from the next error
             self.controller.reseed(None, command)

@@ -109,8 +109,9 @@ controller:
       margin_m: 0.0
       exit_ground_speed_mps: 1.5     # m/s: in light turbulence the hover's own ground speed reaches 1 m/s
       max_altitude_loss_m: 3.0
-      throttle_from_hover_trim: true   # the thrust hand-over: from the level-flight throttle (0 after a gust) the
-                                       # altitude loop took 0.8 s to reach hover thrust; seeds 1, 9, 48 lost 1.01-1.08 m
+      throttle_from_hover_trim: 0.7   # the thrust hand-over: the throttle starts at 0.7 x the hover trim at least. From the
+                                      # level-flight throttle alone (0 after a gust) the altitude loop took 0.8 s to reach
+                                      # hover thrust (light seeds 1, 9, 48 lost 1.01-1.08 m); from the full trim seed 0 climbed 1.37 m
       guidance:
         kind: back_transition
         pitch_up_s: 2.0           # s: light turbulence, seeds 1, 2: 3 s lost 1.13-1.15 m, 4.5 s 1.96 m (lift gone before the thrust is up)
