@@ -48,6 +48,7 @@ class FixedPidNode(ros_io.GraphNode):
         self._reference = self.publisher(topics.REFERENCE)
         self._gains = self.publisher(topics.AWPID_GAINS)
         self._wind = self.publisher(topics.WIND_ESTIMATE)  # the role's row: declared, not published (no estimate)
+        self._mode = self.publisher(topics.MODE)  # the role's row: declared, not published (no flight modes)
         self._states: dict[int, np.ndarray] = {}  # stamp ns -> measured x13
         self._air_data: dict[int, np.ndarray] = {}  # stamp ns -> measured [Va alpha beta]
         self.subscription(topics.STATE_MEASURED, self._on_state, raw=True)
