@@ -36,7 +36,7 @@ def write(tmp_path: Path, **keys) -> Path:
     ({"overrides": {"sim": {"turbulence": "light"}}}, "overrides: sets sim.turbulence, which the campaign's axes set"),
     ({"variants": {"v": {"overrides": {"sim": {"sensor_noise": {"enabled": True}}}}}},
      "variants.v.overrides: sets sim.sensor_noise.enabled"),
-    ({"phases": ["mission"]}, "overrides (phase mission): phase 'mission': neither one of"),
+    ({"phases": ["aerobatics"]}, "overrides (phase aerobatics): phase 'aerobatics': neither one of"),  # no such phase
     ({"variants": {"bad name": {}}}, "variants: name 'bad name' must match"),
     ({"phases": ["identification"], "variants": {"f": {"freeze_adaptation": True}}},
      "variants.f (phase identification): freeze_adaptation: the identification phase has no controller"),
@@ -70,9 +70,12 @@ def test_shipped_campaigns_validate_and_resolve():
     from tailsitter_bringup.campaign.schema import campaign_path
 
     robustness = resolve(load_campaign(campaign_path("robustness")))
-    assert len(robustness.runs) == 3 * 100 * 3  # phases x seeds x turbulence
-    assert {r.phase for r in robustness.runs} == {"takeoff", "cruise", "landing"}
+    assert len(robustness.runs) == 4 * 100 * 3  # phases x seeds x turbulence
+    assert {r.phase for r in robustness.runs} == {"takeoff", "cruise", "landing", "mission"}
     assert all(cfg.sim.sensor_noise.enabled for cfg in robustness.configs.values())
+    adaptation = resolve(load_campaign(campaign_path("adaptation")))  # the mission in every variant (issue 12)
+    assert {(r.phase, r.variant) for r in adaptation.runs if r.phase == "mission"} == {
+        ("mission", v) for v in ("adaptive", "frozen", "paper_scheme")}
     smoke = resolve(load_campaign(campaign_path("smoke")))
     assert len(smoke.runs) == 2 * 2 * 2 * 2 * 2  # phases x seeds x turbulence x perturbations x variants
 

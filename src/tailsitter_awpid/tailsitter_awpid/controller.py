@@ -194,6 +194,7 @@ class Controller:
             "phi": att[0], "theta": att[1], "psi": att[2],
             "Va": ref.Va - Va, "h": ref.h + pd,  # airspeed hold on the filtered measured Va
             "E": ref.h + pd + (ref.Va * ref.Va - Va * Va) / (2.0 * self.config.gravity_mps2),  # TECS
+            "hdot": v_ned[2] - ref.v_ned[2],  # climb rate -vd, reference minus measurement
         }
         errors = self._channel_errors(signals)
         events: tuple[str, ...] = ()

@@ -20,9 +20,11 @@ import math
 from dataclasses import dataclass
 
 from .attitude import Quat, Vec3, from_euler, multiply, pitch_of, tilt_from_up, wrap_angle, yaw_of
-from .wind import WindEstimate
-from .config import (CruiseGuidance, Guidance as GuidanceConfig, LandingGuidance, LevelFlight,
+from .config import (BackTransitionGuidance, CruiseGuidance, FrontTransitionGuidance, HoverHoldGuidance,
+                     LandingGuidance, ModeGuidance as GuidanceConfig, PitchLoop, RouteGuidance,
                      TECSCruiseGuidance, TakeoffGuidance)
+from .route import PathTracker, build_path
+from .wind import WindEstimate
 
 
 @dataclass(slots=True)
@@ -82,6 +84,20 @@ def steer_heading(heading: float, line_ne: tuple[float, float], min_norm: float,
     return heading + min(step, max(-step, turn))
 
 
+def climb_toward(target_m: float, h_ref: float, rate: float, accel: float) -> float:
+    """Climb-rate command (m/s, up positive) toward ``target_m`` from ``h_ref`` (m) at up to
+    ``rate``, slowing so that the motion ends exactly there (v^2 = 2 a d, ``accel`` m/s^2)."""
+    to_go = target_m - h_ref
+    speed = min(rate, math.sqrt(2.0 * accel * abs(to_go)))
+    return math.copysign(speed, to_go)
+
+
+def smoothstep(x: float) -> float:
+    """3 x^2 - 2 x^3 on [0, 1] (0 before, 1 after): a ramp with zero slope at both ends."""
+    x = min(1.0, max(0.0, x))
+    return x * x * (3.0 - 2.0 * x)
+
+
 class VerticalProfile:
     """Climb-rate reference with a bounded rate of change, integrated into an altitude reference.
 
@@ -109,14 +125,15 @@ class HoverGuidance:
     A subclass gives the climb-rate command of its kind (:meth:`_climb_command`) and may add a
     touchdown (:meth:`_touch_ground`, :meth:`_lean_limit`)."""
 
-    def __init__(self, cfg: TakeoffGuidance | LandingGuidance, gravity: float, dt: float) -> None:
+    def __init__(self, cfg: TakeoffGuidance | LandingGuidance | HoverHoldGuidance, gravity: float, dt: float) -> None:
         self.cfg = cfg
         self.gravity = gravity
         self.dt = dt
-        self.hold_ne: tuple[float, float] | None = None
+        self.hold_ne: tuple[float, float] | None = getattr(cfg, "hold_position", None)  # None: latched
         self.heading = cfg.outer.heading_rad  # rad, where the belly faces (steered if heading_rate_rps > 0)
         self.upright = upright(self.heading)
         self.profile: VerticalProfile | None = None
+        self.h0: float | None = None  # m, the altitude at the first call
         self.motor_cut = False
         self.position_gains = cfg.outer.position_gains(gravity)  # (kp_pos, kd_pos)
 
@@ -158,6 +175,9 @@ class HoverGuidance:
         wind_lean = math.atan(math.hypot(*accel_ne) / self.gravity)
         return min(outer.wind.max_lean_rad, max(outer.max_tilt_rad, wind_lean + outer.wind.lean_margin_rad))
 
+    def _move_hold(self) -> None:
+        """Move :attr:`hold_ne` before this step's position hold; hover alone keeps it."""
+
     def reference(self, t: float, p_ned: Vec3, v_ned: Vec3, e: Quat, Va: float, alpha: float,
                   wind: WindEstimate) -> Reference:
         """Reference at time ``t`` (s) from the measured NED position/velocity and the wind
@@ -169,8 +189,11 @@ class HoverGuidance:
         outer = cfg.outer
         h = -p_ned[2]
         if self.profile is None:
-            self.hold_ne = (p_ned[0], p_ned[1])
+            if self.hold_ne is None:
+                self.hold_ne = (p_ned[0], p_ned[1])
+            self.h0 = h
             self.profile = VerticalProfile(h, -v_ned[2], cfg.climb_accel_mps2, self.dt)
+        self._move_hold()
         hold_n, hold_e = self.hold_ne
         p_err, v_err = (hold_n - p_ned[0], hold_e - p_ned[1]), (-v_ned[0], -v_ned[1])
         a_w = wind.accel_ne if outer.wind is not None else (0.0, 0.0)
@@ -200,11 +223,28 @@ class TakeoffHover(HoverGuidance):
     """Vertical climb to ``target_altitude_m`` over the latched start position."""
 
     def _climb_command(self, h_ref: float) -> float:
-        # toward the target, slowing so that the motion ends exactly there (v^2 = 2 a d)
         cfg = self.cfg
-        to_go = cfg.target_altitude_m - h_ref
-        speed = min(cfg.climb_rate_mps, math.sqrt(2.0 * cfg.climb_accel_mps2 * abs(to_go)))
-        return math.copysign(speed, to_go)
+        return climb_toward(cfg.target_altitude_m, h_ref, cfg.climb_rate_mps, cfg.climb_accel_mps2)
+
+
+class HoverHold(HoverGuidance):
+    """Hover at ``altitude_m`` (the start altitude if None) over a hold point that moves from
+    the latched start toward ``target`` at ``approach_speed_mps`` (stays if None)."""
+
+    def _climb_command(self, h_ref: float) -> float:
+        cfg = self.cfg
+        target = self.h0 if cfg.altitude_m is None else cfg.altitude_m
+        return climb_toward(target, h_ref, cfg.climb_rate_mps, cfg.climb_accel_mps2)
+
+    def _move_hold(self) -> None:
+        target = self.cfg.target
+        if target is None:
+            return
+        dn, de = target[0] - self.hold_ne[0], target[1] - self.hold_ne[1]
+        dist = math.hypot(dn, de)
+        step = self.cfg.approach_speed_mps * self.dt
+        self.hold_ne = tuple(target) if dist <= step else (self.hold_ne[0] + dn * step / dist,
+                                                           self.hold_ne[1] + de * step / dist)
 
 
 class LandingHover(HoverGuidance):
@@ -253,7 +293,7 @@ class CruiseHoldGuidance:
     """Straight and level cruise: airspeed, start altitude and start heading held; the pitch
     offset kp_h (h_ref - h) - kd_h hdot - kp_Va (Va_ref - Va) (:meth:`_pitch_offset`)."""
 
-    def __init__(self, cfg: LevelFlight, gravity: float, dt: float) -> None:
+    def __init__(self, cfg: PitchLoop, gravity: float, dt: float) -> None:
         self.cfg = cfg
         self.dt = dt
         self.gravity = gravity
@@ -262,7 +302,7 @@ class CruiseHoldGuidance:
         self.speed_before: float | None = None  # m/s, the track's speed until an airspeed change
         self.reconfigure(cfg)
 
-    def reconfigure(self, cfg: LevelFlight) -> None:
+    def reconfigure(self, cfg: PitchLoop) -> None:
         """New values between two steps; the latched start altitude and heading are kept, and
         after a new ``airspeed_mps`` the reference position goes on along the track from where
         it is at the next step (no jump)."""
@@ -286,7 +326,18 @@ class CruiseHoldGuidance:
             self.start = (t, (p0[0] + run * math.cos(psi_ref), p0[1] + run * math.sin(psi_ref), p0[2]), h_ref, psi_ref)
             self.speed_before = None
         t0, p0, h_ref, psi_ref = self.start
-        h, hdot = -p_ned[2], -v_ned[2]
+        theta_ref = self.pitch_reference(h_ref, -p_ned[2], -v_ned[2], Va, e, alpha)
+        phi_ref = min(cfg.max_bank_rad, max(-cfg.max_bank_rad, cfg.kp_psi * wrap_angle(psi_ref - psi)))
+        e_ref = from_euler(phi_ref, theta_ref, psi_ref)
+        vn, ve = cfg.airspeed_mps * math.cos(psi_ref), cfg.airspeed_mps * math.sin(psi_ref)
+        p_ref = (p0[0] + vn * (t - t0), p0[1] + ve * (t - t0), -h_ref)
+        return Reference(p_ref, (vn, ve, 0.0), e_ref, cfg.airspeed_mps, h_ref)
+
+    def pitch_reference(self, h_ref: float, h: float, hdot: float, Va: float, e: Quat, alpha: float) -> float:
+        """theta_ref (rad) of the longitudinal loop (config.PitchLoop) for the altitude
+        reference ``h_ref`` (m) at the measured altitude ``h`` (m), climb rate ``hdot`` (m/s),
+        airspeed ``Va`` (m/s), attitude ``e`` and angle of attack ``alpha`` (rad)."""
+        cfg = self.cfg
         pitch_offset = self._pitch_offset(h_ref - h, hdot, Va)
         pitch_offset = min(cfg.max_pitch_offset_rad, max(-cfg.max_pitch_offset_rad, pitch_offset))
         if self.pitch_offset is None:
@@ -294,12 +345,7 @@ class CruiseHoldGuidance:
         else:
             self.pitch_offset += self.pitch_gain * (pitch_offset - self.pitch_offset)
         theta_ref = cfg.theta_trim_rad + self.pitch_offset
-        theta_ref = min(theta_ref, pitch_of(e) + cfg.max_alpha_rad - alpha)  # stall limiter
-        phi_ref = min(cfg.max_bank_rad, max(-cfg.max_bank_rad, cfg.kp_psi * wrap_angle(psi_ref - psi)))
-        e_ref = from_euler(phi_ref, theta_ref, psi_ref)
-        vn, ve = cfg.airspeed_mps * math.cos(psi_ref), cfg.airspeed_mps * math.sin(psi_ref)
-        p_ref = (p0[0] + vn * (t - t0), p0[1] + ve * (t - t0), -h_ref)
-        return Reference(p_ref, (vn, ve, 0.0), e_ref, cfg.airspeed_mps, h_ref)
+        return min(theta_ref, pitch_of(e) + cfg.max_alpha_rad - alpha)  # stall limiter
 
     def _pitch_offset(self, h_err: float, hdot: float, Va: float) -> float:
         """Pitch offset (rad) from the altitude error (m), climb rate (m/s) and airspeed (m/s):
@@ -310,21 +356,122 @@ class CruiseHoldGuidance:
 
 class TECSCruise(CruiseHoldGuidance):
     """Cruise by total-energy control: the pitch offset flies the energy balance (config.
-    TECSCruiseGuidance); the throttle channel tracks the total energy (error signal ``E``)."""
+    EnergyBalance); the throttle channel tracks the total energy (error signal ``E``)."""
 
     def _pitch_offset(self, h_err: float, hdot: float, Va: float) -> float:
-        cfg: TECSCruiseGuidance = self.cfg
+        cfg: TECSCruiseGuidance | RouteGuidance = self.cfg
         w = cfg.speed_weight
         kinetic_err = (cfg.airspeed_mps ** 2 - Va * Va) / (2.0 * self.gravity)  # m
         balance_err = (2.0 - w) * h_err - w * kinetic_err
         return cfg.kp_balance * balance_err - cfg.kd_balance * (2.0 - w) * hdot
 
 
-GUIDANCE: dict[str, type[HoverGuidance] | type[CruiseHoldGuidance]] = {
+class RouteFollowing(TECSCruise):
+    """Level flight along a waypoint route (config.RouteGuidance): the cruise's total-energy
+    pitch loop at the route's altitude, L1 lateral guidance on the path of route.py."""
+
+    def __init__(self, cfg: RouteGuidance, gravity: float, dt: float) -> None:
+        super().__init__(cfg, gravity, dt)
+        self.path = PathTracker(build_path(cfg.waypoints))
+
+    def reference(self, t: float, p_ned: Vec3, v_ned: Vec3, e: Quat, Va: float, alpha: float,
+                  wind: WindEstimate) -> Reference:
+        """Reference at time ``t`` (s); the course is over the ground (the measured NED
+        velocity), so the wind estimate is not needed."""
+        cfg = self.cfg
+        theta_ref = self.pitch_reference(cfg.altitude_m, -p_ned[2], -v_ned[2], Va, e, alpha)
+        point = self.path.update((p_ned[0], p_ned[1]))
+        ground = math.hypot(v_ned[0], v_ned[1])
+        chi = math.atan2(v_ned[1], v_ned[0])
+        # L1: eta between the velocity and the line to the reference point L1 ahead on the path
+        eta = wrap_angle(point.course - chi) - math.asin(max(-1.0, min(1.0, point.cross_track / cfg.l1_distance_m)))
+        eta = max(-math.pi / 2, min(math.pi / 2, eta))
+        accel = ground * ground * (point.curvature + 2.0 * math.sin(eta) / cfg.l1_distance_m)
+        phi_ref = max(-cfg.max_bank_rad, min(cfg.max_bank_rad, math.atan(accel / self.gravity)))
+        psi_ref = yaw_of(e) + max(-cfg.max_yaw_lead_rad, min(cfg.max_yaw_lead_rad, eta))
+        e_ref = from_euler(phi_ref, theta_ref, psi_ref)
+        vn, ve = cfg.airspeed_mps * math.cos(point.course), cfg.airspeed_mps * math.sin(point.course)
+        return Reference((*point.nearest, -cfg.altitude_m), (vn, ve, 0.0), e_ref, cfg.airspeed_mps, cfg.altitude_m)
+
+
+class PitchTransition:
+    """A timed pitch change at constant heading, wings level, holding the start altitude: the
+    front transition (hover -> level) and the back transition (level -> hover). The pitch
+    reference goes from ``theta0`` to ``theta1`` along a smoothstep over ``duration`` s; the
+    position reference is the vehicle's projection on the line along the heading through the
+    start (so its error is the cross-track), held by a tilt about the heading axis
+    (config.TransitionLateralLoop); no speed is tracked (the speed reference is the measured
+    airspeed): the throttle holds the altitude."""
+
+    def __init__(self, cfg: FrontTransitionGuidance | BackTransitionGuidance, gravity: float, dt: float) -> None:
+        self.cfg = cfg
+        self.start: tuple | None = None  # t0, p0, theta0, theta1, heading, duration
+
+    def reconfigure(self, cfg: FrontTransitionGuidance | BackTransitionGuidance) -> None:
+        """Between two steps: a transition's fields are fixed in flight (no live fields); the
+        latched start is kept."""
+        self.cfg = cfg
+
+    def _latch(self, t: float, p_ned: Vec3, e: Quat) -> tuple[float, float, float, float]:
+        """(theta0, theta1, heading, duration) of this transition, latched at the start."""
+        raise NotImplementedError
+
+    def _shape(self, x: float) -> float:
+        """The schedule's progress (0..1) at the time fraction ``x``: a smoothstep by default."""
+        return smoothstep(x)
+
+    def reference(self, t: float, p_ned: Vec3, v_ned: Vec3, e: Quat, Va: float, alpha: float,
+                  wind: WindEstimate) -> Reference:
+        """Reference at time ``t`` (s) from the measured NED position/velocity and attitude; the
+        airspeed ``Va`` is passed through, the wind estimate is not used."""
+        if self.start is None:
+            self.start = (t, p_ned, *self._latch(t, p_ned, e))
+        t0, p0, theta0, theta1, heading, duration = self.start
+        theta = theta0 + (theta1 - theta0) * self._shape((t - t0) / duration)
+        dn, de = math.cos(heading), math.sin(heading)
+        rn, re = p_ned[0] - p0[0], p_ned[1] - p0[1]
+        along, cross = rn * dn + re * de, -rn * de + re * dn  # cross: m right of the line
+        speed, cross_rate = v_ned[0] * dn + v_ned[1] * de, -v_ned[0] * de + v_ned[1] * dn
+        cfg, limit = self.cfg, self.cfg.max_lateral_tilt_rad
+        beta = max(-limit, min(limit, -(cfg.lateral_kp * cross + cfg.lateral_kd * cross_rate)))
+        s = math.sin(beta / 2.0)
+        tilt = (math.cos(beta / 2.0), s * dn, s * de, 0.0)  # about the horizontal heading axis
+        return Reference((p0[0] + along * dn, p0[1] + along * de, p0[2]), (speed * dn, speed * de, 0.0),
+                         multiply(tilt, from_euler(0.0, theta, heading)), Va, -p0[2])
+
+
+class FrontTransition(PitchTransition):
+    """Hover -> level flight (config.FrontTransitionGuidance): 90 deg -> end_pitch_rad."""
+
+    def _latch(self, t, p_ned, e):
+        cfg = self.cfg
+        return (math.pi / 2, cfg.end_pitch_rad, cfg.heading_rad, cfg.pitch_over_s)
+
+    def _shape(self, x: float) -> float:
+        # ease-in x^2: slow while the thrust still carries the weight near the vertical, fastest
+        # at the end, where the thrust's forward part accelerates at about g until the wing flies
+        x = min(1.0, max(0.0, x))
+        return x * x
+
+
+class BackTransition(PitchTransition):
+    """Level flight -> hover (config.BackTransitionGuidance): the latched pitch -> 90 deg +
+    brake_pitch_rad, at the latched heading."""
+
+    def _latch(self, t, p_ned, e):
+        cfg = self.cfg
+        return (pitch_of(e), math.pi / 2 + cfg.brake_pitch_rad, yaw_of(e), cfg.pitch_up_s)
+
+
+GUIDANCE: dict[str, type[HoverGuidance] | type[CruiseHoldGuidance] | type[PitchTransition]] = {
     "takeoff": TakeoffHover,
     "landing": LandingHover,
+    "hover": HoverHold,
     "cruise": CruiseHoldGuidance,
     "cruise_tecs": TECSCruise,
+    "route": RouteFollowing,
+    "front_transition": FrontTransition,
+    "back_transition": BackTransition,
 }
 """Guidance class of each ``kind`` of the config's discriminated union (config.Guidance)."""
 

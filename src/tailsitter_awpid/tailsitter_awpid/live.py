@@ -12,13 +12,14 @@ from tailsitter_sim.ros.params import flatten
 
 from .config import is_live
 from .controller import Controller
+from .mission import MissionController
 
 PREFIX = "controller."
 
 
 def live_names(source) -> list[str]:
     """Every parameter name of the command source that may change in flight (none for the
-    open-loop excitation)."""
+    open-loop excitation and the mission)."""
     if not isinstance(source, Controller):
         return []
     return [name for name in flatten(source.config, PREFIX[:-1]) if is_live(source.config, name[len(PREFIX):])]
@@ -29,7 +30,9 @@ def apply(source, name: str, value) -> None:
     ValueError naming it (and changing nothing) when it is not live or the value is refused
     by the controller's schema."""
     if not isinstance(source, Controller):
-        raise ValueError(f"{name}: the open-loop excitation has no parameter that changes in flight")
+        what = ("mission (each mode's controller is built when the mode starts)"
+                if isinstance(source, MissionController) else "open-loop excitation")
+        raise ValueError(f"{name}: the {what} has no parameter that changes in flight")
     if not name.startswith(PREFIX):
         raise ValueError(f"{name}: not a parameter awpid changes in flight (only {PREFIX}*)")
     try:

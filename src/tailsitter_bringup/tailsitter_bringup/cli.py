@@ -24,7 +24,7 @@ from tailsitter_sim.perturbation import Perturbation
 
 from .graph.bag import run_folder_problem
 from .flight.config import PHASES, PhaseConfigError, load_phase
-from .flight.metrics import PAPER_TABLE7, write_metrics
+from .flight.metrics import PAPER_SEGMENTS, PAPER_TABLE7, write_metrics
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 TURBULENCE = typing.get_args(SimConfig.model_fields["turbulence"].annotation)  # the schema's levels
@@ -136,16 +136,23 @@ def summary_table(metrics: dict) -> str:
     lines = [f"phase {metrics['phase']} ({metrics['backend']}, seed {metrics['seed']}): "
              f"{metrics['verdict'].upper()}   {metrics['steps']} steps, "
              f"{metrics['sim_time_s']:.2f} s sim in {metrics['wall_time_s']:.2f} s wall", "",
-             f"{'criterion':28s} {'value':>10s} {'threshold':>10s} {'unit':6s} result"]
+             f"{'criterion':30s} {'value':>10s} {'threshold':>10s} {'unit':6s} result"]
     for c in metrics["criteria"]:
         value = "n/a" if c["value"] is None else f"{c['value']:.4g}"
-        lines.append(f"{c['name']:28s} {value:>10s} {c['threshold']:>10.4g} {c['unit']:6s} "
+        bound = "> " if c.get("bound") == "lower" else ""  # a lower bound, else value < threshold
+        lines.append(f"{c['name']:30s} {value:>10s} {bound + format(c['threshold'], '.4g'):>10s} {c['unit']:6s} "
                      f"{'pass' if c['passed'] else 'FAIL'}")
     if metrics["tracking_rms"]:
         lines += ["", f"{'tracking RMS':14s} {'value':>10s} {'paper T7':>10s}"]
         for name, value in metrics["tracking_rms"].items():
             ref = f"{paper[name]:.3f}" if name in paper else ""
             lines.append(f"{name:14s} {value:>10.4f} {ref:>10s}")
+    for mode, table in (metrics.get("segment_tracking_rms") or {}).items():
+        paper_row = PAPER_TABLE7.get(PAPER_SEGMENTS[mode], {})
+        lines += ["", f"{mode + ' RMS':14s} {'value':>10s} {'paper T7':>10s}  ({PAPER_SEGMENTS[mode]})"]
+        for name, value in table.items():
+            if name in paper_row:
+                lines.append(f"{name:14s} {value:>10.4f} {paper_row[name]:>10.3f}")
     ident = metrics.get("identification_rms") or {}
     if ident:
         names = list(next(iter(ident.values())))

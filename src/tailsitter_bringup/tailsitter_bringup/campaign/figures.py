@@ -48,11 +48,12 @@ def success_rate_figure(df: pd.DataFrame, path: Path) -> Path:
 
 
 def thresholds(configs) -> dict[tuple[str, str], float]:
-    """(phase, criterion) -> threshold, where all the resolved configs of the phase agree."""
+    """(phase, criterion) -> threshold (a lower bound for a minimum criterion), where all the
+    resolved configs of the phase agree."""
     seen: dict[tuple[str, str], set[float]] = {}
     for cfg in configs:
         for name, spec in cfg.criteria.items():
-            seen.setdefault((cfg.phase, name), set()).add(spec.threshold)
+            seen.setdefault((cfg.phase, name), set()).add(spec.limit)
     return {key: values.pop() for key, values in seen.items() if len(values) == 1}
 
 

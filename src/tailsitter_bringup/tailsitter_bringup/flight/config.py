@@ -34,7 +34,7 @@ from tailsitter_wnn_id.factory import IdentifierBank, check_update_periods, iden
 
 from ..command_source import load_command_source
 
-PHASES = ("identification", "takeoff", "cruise", "landing")
+PHASES = ("identification", "takeoff", "cruise", "landing", "mission")
 
 
 class PhaseConfigError(ValueError):
@@ -120,6 +120,11 @@ class Criterion(StrictModel):
 
     threshold: float
 
+    @property
+    def limit(self) -> float:
+        """The bound the value is judged against (a figure's threshold line)."""
+        return self.threshold
+
 
 class AltitudeHoldCriterion(Criterion):
     """max |h - target_m| over the last window_s of the run."""
@@ -154,6 +159,23 @@ class RMSCriterion(Criterion):
     settle_s: float = Field(0.0, ge=0)
 
 
+class MinimumCriterion(StrictModel):
+    """Passed when the criterion's value is above ``minimum`` (a lower bound)."""
+
+    minimum: float
+
+    @property
+    def limit(self) -> float:
+        """The bound the value is judged against (a figure's threshold line)."""
+        return self.minimum
+
+
+class LegCriterion(Criterion):
+    """Over the route's straight legs, from settle_s after each leg's start."""
+
+    settle_s: float = Field(0.0, ge=0)
+
+
 class CriteriaConfig(StrictModel):
     """The success criteria of a phase (each optional; metrics.CRITERIA computes them)."""
 
@@ -169,11 +191,19 @@ class CriteriaConfig(StrictModel):
     touchdown_vertical_speed: Criterion | None = None
     touchdown_tilt: Criterion | None = None
     bounce_height: Criterion | None = None
+    front_transition_altitude_loss: Criterion | None = None
+    back_transition_altitude_loss: Criterion | None = None
+    transition_min_height: MinimumCriterion | None = None
+    front_transition_duration: Criterion | None = None
+    back_transition_duration: Criterion | None = None
+    leg_cross_track_rms: LegCriterion | None = None
+    landing_distance_from_pad: Criterion | None = None
+    no_abort: Criterion | None = None
 
-    def items(self) -> Iterator[tuple[str, Criterion]]:
+    def items(self) -> Iterator[tuple[str, Criterion | MinimumCriterion]]:
         for name in type(self).model_fields:
             spec = getattr(self, name)
-            if isinstance(spec, Criterion):
+            if isinstance(spec, (Criterion, MinimumCriterion)):
                 yield name, spec
 
 
@@ -197,7 +227,7 @@ LIVE_APPLY = {"awpid": awpid_live.apply, "wnn_id": wnn_id_live.apply}
 class PhaseConfig(StrictModel):
     """One phase run: vehicle, sim, initial condition, identifiers, controller, criteria."""
 
-    phase: Literal["identification", "takeoff", "cruise", "landing"]
+    phase: Literal["identification", "takeoff", "cruise", "landing", "mission"]
     description: str
     preset: str = Field("default", description="the preset this configuration was resolved with")
     vehicle: str = Field(description="shipped vehicle name or path (tailsitter_sim.load_vehicle)")

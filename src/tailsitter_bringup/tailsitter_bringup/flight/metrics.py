@@ -20,15 +20,20 @@ from typing import Callable
 
 import numpy as np
 from tailsitter_awpid.attitude import attitude_errors as quaternion_errors
+from tailsitter_awpid.mission import ABORT_EVENT, MODE_EVENT, SEGMENT_EVENT  # a mission's event prefixes
 from tailsitter_sim.frames import STATE_NAMES, rotation_body_to_ned, states12_from_x13
 from tailsitter_wnn_id.evaluation import PAPER_TABLE7, rms_after_warmup  # the one copy of Table 7
 
-from .config import CriteriaConfig
+from .config import CriteriaConfig, MinimumCriterion
 from .signals import SIGNALS
 
 
 CONTACT_ALTITUDE_M = 1e-3
 """h at or below this counts as standing on the ground (pd = 0 is the ground plane)."""
+
+CLEARANCE_M = 0.5
+"""h a flight must have reached before a ground contact counts as its touchdown: the hops of
+a take-off's first steps in a gust (a mission's) are not the landing."""
 
 
 class FlightRecord:
@@ -128,9 +133,9 @@ def liftoff_index(rec: FlightRecord) -> int | None:
 
 
 def touchdown_index(rec: FlightRecord) -> int | None:
-    """First ground contact after having been airborne."""
-    lift = liftoff_index(rec)
-    return None if lift is None else first_contact_index(rec, lift)
+    """First ground contact after having been CLEARANCE_M above the ground."""
+    clear = np.flatnonzero(-rec.x_true[:, 2] > CLEARANCE_M)
+    return None if not len(clear) else first_contact_index(rec, int(clear[0]))
 
 
 def vertical_speed(rec: FlightRecord, k: int) -> float:
@@ -193,6 +198,73 @@ def _bounce(rec: FlightRecord, c) -> float:
     return float("inf") if k is None else float(np.max(-rec.x_true[k:, 2])) + 0.0  # no "-0.0"
 
 
+def intervals(rec: FlightRecord, prefix: str) -> list[tuple[str, int, int]]:
+    """(name, first step, end step) of each interval that a ``prefix<name>`` event starts
+    (a mission's modes or route segments); the last runs to the end of the record."""
+    half_step = 0.5 * (rec.t[1] - rec.t[0]) if rec.steps > 1 else 0.0  # the step whose t_k is nearest
+    starts = [(name[len(prefix):], int(np.searchsorted(rec.t, t - half_step)))
+              for t, name in rec.events if name.startswith(prefix)]
+    return [(name, k, starts[i + 1][1] if i + 1 < len(starts) else rec.steps) for i, (name, k) in enumerate(starts)]
+
+
+def mode_steps(rec: FlightRecord, mode: str) -> list[tuple[int, int]]:
+    """(first, end) steps of each time the mission flew ``mode``."""
+    return [(k0, k1) for name, k0, k1 in intervals(rec, MODE_EVENT) if name == mode and k1 > k0]
+
+
+def _altitude_loss(mode: str) -> Callable[[FlightRecord, object], float]:
+    def value(rec: FlightRecord, c) -> float:
+        spans = mode_steps(rec, mode)
+        if not spans:
+            return float("inf")  # never flown
+        h = -rec.x_true[:, 2]
+        return max(float(h[k0] - np.min(h[k0:k1])) for k0, k1 in spans)
+
+    return value
+
+
+def _transition_min_height(rec: FlightRecord, c) -> float:
+    h = -rec.x_true[:, 2]
+    spans = mode_steps(rec, "front_transition") + mode_steps(rec, "back_transition")
+    return min((float(np.min(h[k0:k1])) for k0, k1 in spans), default=float("-inf"))
+
+
+def _duration(mode: str) -> Callable[[FlightRecord, object], float]:
+    def value(rec: FlightRecord, c) -> float:
+        spans = mode_steps(rec, mode)
+        ends_in_mode = spans and spans[-1][1] == rec.steps  # never left it: not done
+        if not spans or ends_in_mode:
+            return float("inf")
+        return max((k1 - k0) * (rec.t[1] - rec.t[0]) for k0, k1 in spans)
+
+    return value
+
+
+def _leg_cross_track(rec: FlightRecord, c) -> float:
+    """RMS horizontal distance to the route (the reference is the nearest path point) on the
+    fixed-wing mode's straight legs, from settle_s after each leg's start."""
+    keep = np.zeros(rec.steps, dtype=bool)
+    flying = np.zeros(rec.steps, dtype=bool)
+    for k0, k1 in mode_steps(rec, "fixed_wing"):
+        flying[k0:k1] = True
+    for name, k0, k1 in intervals(rec, SEGMENT_EVENT):
+        if name.startswith("line"):
+            keep[k0:k1] = rec.t[k0:k1] >= rec.t[k0] + c.settle_s
+    keep &= flying
+    if not np.any(keep):
+        return float("inf")
+    d = rec.x_true[keep, 0:2] - rec.reference[keep, 0:2]
+    return rms(np.hypot(d[:, 0], d[:, 1]))
+
+
+def _landing_distance(rec: FlightRecord, c) -> float:
+    """Horizontal distance (m) at touchdown from the landing's hold point (the pad)."""
+    k = touchdown_index(rec)
+    if k is None or rec.reference is None:
+        return float("inf")
+    return float(np.hypot(*(rec.x_true[k, 0:2] - rec.reference[max(k - 1, 0), 0:2])))
+
+
 def _rms_of(name: str) -> Callable[[FlightRecord, object], float]:
     def value(rec: FlightRecord, c) -> float:
         return rms(rec.tracking_errors[name][rec.t >= rec.t[0] + c.settle_s])
@@ -212,8 +284,17 @@ CRITERIA: dict[str, tuple[str, Callable[[FlightRecord, object], float]]] = {
     "touchdown_vertical_speed": ("m/s", _touchdown_speed),
     "touchdown_tilt": ("deg", _touchdown_tilt),
     "bounce_height": ("m", _bounce),
+    "front_transition_altitude_loss": ("m", _altitude_loss("front_transition")),
+    "back_transition_altitude_loss": ("m", _altitude_loss("back_transition")),
+    "transition_min_height": ("m", _transition_min_height),
+    "front_transition_duration": ("s", _duration("front_transition")),
+    "back_transition_duration": ("s", _duration("back_transition")),
+    "leg_cross_track_rms": ("m", _leg_cross_track),
+    "landing_distance_from_pad": ("m", _landing_distance),
+    "no_abort": ("count", lambda rec, c: float(sum(name.startswith(ABORT_EVENT) for _, name in rec.events))),
 }
-"""Every criterion a phase file can name; each is passed when value < threshold."""
+"""Every criterion a phase file can name; each is passed when value < threshold (a
+config.MinimumCriterion: when value > minimum)."""
 
 NO_CRASH = "no_crash"
 """The criterion every phase has besides its own: crash events plus a non-finite state, passed at 0."""
@@ -224,12 +305,11 @@ FAILURE_EVENTS = ("crash",)
 
 def tracking_window(rec: FlightRecord) -> np.ndarray:
     """Samples over which tracking RMS is taken: the whole run, up to touchdown for a landing
-    (after touchdown the vehicle stands on the ground and the profile is over)."""
+    or a mission (after touchdown the vehicle stands on the ground and the profile is over)."""
     keep = np.ones(rec.steps, dtype=bool)
-    if rec.x_true[0, 2] < -CONTACT_ALTITUDE_M:  # started airborne: stop at the first contact
-        k = first_contact_index(rec)
-        if k is not None:
-            keep[k:] = False
+    k = touchdown_index(rec)
+    if k is not None:
+        keep[k:] = False
     return keep
 
 
@@ -253,6 +333,10 @@ def compute_metrics(
     for name, spec in criteria.items():
         unit, fn = CRITERIA[name]
         value = fn(rec, spec) if finite else float("nan")
+        if isinstance(spec, MinimumCriterion):  # a lower bound: says so in "bound"
+            results.append({"name": name, "value": value, "threshold": spec.minimum, "unit": unit,
+                            "passed": bool(math.isfinite(value) and value > spec.minimum), "bound": "lower"})
+            continue
         passed = bool(math.isfinite(value) and value < spec.threshold)
         results.append({"name": name, "value": value, "threshold": spec.threshold, "unit": unit, "passed": passed})
     failures = [name for _, name in rec.events if name in FAILURE_EVENTS]
@@ -275,7 +359,30 @@ def compute_metrics(
     if rec.reference is not None:
         keep = tracking_window(rec)
         metrics["tracking_rms"] = {k: rms(v[keep]) for k, v in rec.tracking_errors.items()}
+        segments = segment_tracking_rms(rec)
+        if segments:  # a mission: per mode, beside the paper's phase (PAPER_SEGMENTS)
+            metrics["segment_tracking_rms"] = segments
     return metrics
+
+
+PAPER_SEGMENTS = {"takeoff": "takeoff", "fixed_wing": "cruise", "landing": "landing"}
+"""A mission's modes that have a paper counterpart (the phase whose Table 7 row they sit beside)."""
+
+
+def segment_tracking_rms(rec: FlightRecord) -> dict[str, dict[str, float]]:
+    """Tracking RMS (as ``tracking_rms``) over each mission mode with a paper counterpart
+    (PAPER_SEGMENTS; a landing's window ends at touchdown); {} without modes."""
+    errors = rec.tracking_errors
+    out = {}
+    for mode in PAPER_SEGMENTS:
+        keep = np.zeros(rec.steps, dtype=bool)
+        for k0, k1 in mode_steps(rec, mode):
+            keep[k0:k1] = True
+        if mode == "landing" and (k := touchdown_index(rec)) is not None:
+            keep[k:] = False
+        if np.any(keep):
+            out[mode] = {name: rms(v[keep]) for name, v in errors.items()}
+    return out
 
 
 METRICS_FILE = "metrics.json"
