@@ -19,10 +19,10 @@ def test_cpu_per_step_needs_two_samples_apart(samples):
         _cpu_per_step(samples)
 
 
-def test_the_bare_ring_flies_its_steps():
+def test_the_bare_ring_flies_its_steps(tmp_path):
     """The ring's null cores give the nodes every output they publish (the ring once stopped
     at its first step when awpid came to publish a wind estimate the null output lacked, and
     the bench printed 0 steps/s). Not a timing: only that the ring completes."""
     from tailsitter_bringup.graph.graph_bench import bare_ring
 
-    assert bare_ring(20, timeout_s=60.0) > 0.0
+    assert bare_ring(20, timeout_s=60.0, log_dir=tmp_path) > 0.0

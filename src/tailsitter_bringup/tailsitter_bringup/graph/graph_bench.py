@@ -142,12 +142,14 @@ def result_of(process: NodeProcess) -> dict:
                        f"{process.output_tail()}")
 
 
-def bare_ring(steps: int = 3000, *, executor: str = "events", timeout_s: float = 120.0) -> float:
-    """Steps per second of the bare ring (three processes on a fresh domain)."""
+def bare_ring(steps: int = 3000, *, executor: str = "events", timeout_s: float = 120.0,
+              log_dir: Path | None = None) -> float:
+    """Steps per second of the bare ring (three processes on a fresh domain); the nodes' logs
+    go to ``log_dir`` (default: a new temporary folder, kept for a look after a failure)."""
     reservation = reserve_domain()
     env = graph_environment(reservation.domain_id)
     env["TAILSITTER_EXECUTOR"] = executor
-    log_dir = Path(tempfile.mkdtemp(prefix="tailsitter-ring-"))
+    log_dir = log_dir if log_dir is not None else Path(tempfile.mkdtemp(prefix="tailsitter-ring-"))
     graph = f"graph_nodes:=[{','.join(RING)}]"
     rate = f"rate_hz:={NS_PER_S / DT_NS}"
     processes = []
