@@ -9,8 +9,8 @@ import pytest
 
 from tailsitter_bringup.campaign.runset import RunSpec
 from tailsitter_bringup.campaign.schema import Campaign
-from tailsitter_bringup.campaign.summary import (bootstrap_interval, load_runs, miss_table, paired_tables,
-                                                  success_table, summary_markdown, wilson)
+from tailsitter_bringup.campaign.summary import (bootstrap_interval, load_runs, main_rms_table, miss_table,
+                                                  paired_tables, success_table, summary_markdown, wilson)
 from tailsitter_bringup.campaign.table import (RunsTable, TableMismatch, columns, error_row, read_rows,
                                                 result_row)
 from tailsitter_bringup.flight.config import load_phase
@@ -110,6 +110,20 @@ def test_paired_comparison_on_known_differences():
     assert rates.iloc[0]["difference"] == pytest.approx(0.3)  # b succeeds on 3 seeds more
     assert rms.iloc[0]["median_difference"] == pytest.approx(-0.5)
     assert rms.iloc[0]["ci_low"] == pytest.approx(-0.5) and rms.iloc[0]["ci_high"] == pytest.approx(-0.5)
+
+
+def test_main_tracking_rms_is_the_paired_ratio_of_the_tilt_norm_over_pairs_that_both_succeeded():
+    rows = []
+    for seed in range(10):  # b's tilt is 0.6 of a's on every seed: pitch and psi both scaled
+        for variant, scale in (("a", 1.0), ("b", 0.6)):
+            rows.append({"seed": seed, "variant": variant, "phase": "takeoff",
+                         "verdict": "failed" if (variant, seed) == ("b", 9) else "success",
+                         "tracking_rms.theta": 0.03 * scale * (1 + seed), "tracking_rms.psi": 0.04 * scale * (1 + seed),
+                         "tracking_rms.phi": 1.0})  # heading: not part of the hover's main RMS
+    main = main_rms_table(_frame(rows), ["a", "b"]).iloc[0]
+    assert main["pairs"] == 9 and main["variables"] == "theta+psi"  # seed 9's b failed: left out
+    assert main["median_ratio"] == pytest.approx(0.6) and main["ci_high"] == pytest.approx(0.6)
+    assert main["reference_median"] == pytest.approx(0.05 * 5)  # sqrt(0.03^2 + 0.04^2) * (1 + 4)
 
 
 def test_summary_of_a_written_table(tmp_path):

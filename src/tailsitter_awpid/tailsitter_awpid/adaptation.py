@@ -25,7 +25,8 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
-from .config import Adaptation, FrozenAdaptation, LyapunovAdaptation, MitAdaptation
+from .config import (Adaptation, CertaintyEquivalenceAdaptation, FrozenAdaptation, LyapunovAdaptation,
+                     MitAdaptation)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
@@ -146,6 +147,96 @@ class LyapunovLaw:
                          self.last, gains, gain_min, gain_max, e, unsaturated)
 
 
+@njit(cache=True, fastmath=False, error_model="numpy")
+def _certainty_equivalence_update(channels, b0, smoothing, dead_zone, ratio_min, ratio_max, rate, warmup,
+                                  step, b_hat, ratio, anchor, last, gains, gain_min, gain_max, e, s, unsaturated):
+    """CertaintyEquivalenceLaw on the rows ``channels`` of ``gains``; per-law arrays are (len(channels), ...)."""
+    for i in range(channels.shape[0]):
+        j = channels[i]
+        for c in range(3):
+            if gains[j, c] != last[i, c]:  # set from outside since the last step: the new tuned gain
+                anchor[i, c] = gains[j, c]
+        sign = 1.0 if b0[i] > 0.0 else -1.0
+        if (step[0] >= warmup[i] and unsaturated[j] and np.isfinite(s[j]) and np.isfinite(e[j])
+                and abs(e[j]) > dead_zone[i]):
+            b_hat[i] += smoothing[i] * (s[j] - b_hat[i])  # low-pass of the identified b
+        magnitude = min(max(sign * b_hat[i], abs(b0[i]) / ratio_max[i]), abs(b0[i]) / ratio_min[i])
+        b_hat[i] = sign * magnitude  # projection onto the plant's sign and the ratio bounds
+        ratio[i] += min(max(abs(b0[i]) / magnitude - ratio[i], -rate[i]), rate[i])
+        for c in range(3):
+            gains[j, c] = min(max(ratio[i] * anchor[i, c], gain_min[j, c]), gain_max[j, c])
+            last[i, c] = gains[j, c]
+    step[0] += 1
+
+
+class CertaintyEquivalenceLaw:
+    """Indirect adaptation: the tuned loop gain restored from the identified control effectiveness
+    (config.CertaintyEquivalenceAdaptation):
+
+        b_hat += smoothing (s - b_hat)        while |e| > dead_zone and after warmup_samples steps
+        b_hat  projected onto sign(b_0) [|b_0| / ratio_max, |b_0| / ratio_min]
+        r     += clip(|b_0| / |b_hat| - r, -rate, rate)
+        g      = clip(r g_0, gain_min, gain_max)        for g in kp, ki, kd
+
+    Each channel's loop gain is the product of its PID gains and the plant's control
+    effectiveness b, the one-step response of the channel's sensitivity_output to its actuator;
+    the gains g_0 were tuned for b_0 (``nominal_sensitivity``), so on a vehicle whose b differs
+    (a weaker elevator, a heavier airframe, a thrust loss) the certainty-equivalence choice
+    g = g_0 b_0 / b_hat gives back the tuned loop gain, with b_hat the drive identifier's
+    estimate (``s``, which must carry magnitude as well as sign: ``drive: rls``). Guards: the
+    estimate is a low-pass of the identifier's (its noise does not reach the gains), updated
+    only while the channel's error leaves the dead zone (no excitation, no information: in calm
+    air it holds instead of drifting) and not during the identifier's start-up transient; the
+    projection keeps b_hat on the plant's sign and r within [ratio_min, ratio_max] (a wrong-sign
+    or vanishing estimate cannot run the gains away); the rate limit bounds how fast the loop
+    gain changes; the gain bounds cap the result. g_0 is the gain last set from outside (the
+    phase file, a parameter change): the law re-anchors a gain it finds changed since its own
+    last step. A channel whose previous output sat on a limit holds its estimate (saturation
+    breaks the linear model the identifier fits).
+    """
+
+    def __init__(self, channels: Sequence[int], nominal_sensitivity, smoothing, dead_zone, warmup_samples,
+                 ratio_min, ratio_max, rate) -> None:
+        self.channels = np.array(channels, dtype=np.int64)
+        n = len(self.channels)
+        self.b0 = np.array(nominal_sensitivity, dtype=float).reshape(n)
+        self.smoothing = np.array(smoothing, dtype=float).reshape(n)
+        self.dead_zone = np.array(dead_zone, dtype=float).reshape(n)
+        self.warmup = np.array(warmup_samples, dtype=np.int64).reshape(n)
+        self.ratio_min = np.array(ratio_min, dtype=float).reshape(n)
+        self.ratio_max = np.array(ratio_max, dtype=float).reshape(n)
+        self.rate = np.array(rate, dtype=float).reshape(n)
+        self.b_hat = self.b0.copy()  # the estimate starts at the nominal vehicle's
+        self.ratio = np.ones(n)  # r = b_0 / b_hat, the gains' scale
+        self.anchor = np.full((n, 3), np.nan)  # g_0; set from the gains at the first step
+        self.last = np.full((n, 3), np.nan)  # the gains this law left at its last step
+        self.step = np.zeros(1, dtype=np.int64)  # steps since the start
+
+    @classmethod
+    def from_config(cls, channels: Sequence[int], configs: Sequence[CertaintyEquivalenceAdaptation],
+                    sensitivity_clip: float) -> "CertaintyEquivalenceLaw":
+        return cls(channels, *cls._parameters(configs), [c.warmup_samples for c in configs],
+                   *cls._bounds(configs))
+
+    @staticmethod
+    def _parameters(configs: Sequence[CertaintyEquivalenceAdaptation]):
+        return ([c.nominal_sensitivity for c in configs], [c.smoothing for c in configs],
+                [c.dead_zone for c in configs])
+
+    @staticmethod
+    def _bounds(configs: Sequence[CertaintyEquivalenceAdaptation]):
+        return [c.ratio_min for c in configs], [c.ratio_max for c in configs], [c.rate for c in configs]
+
+    def reconfigure(self, configs: Sequence[CertaintyEquivalenceAdaptation], sensitivity_clip: float) -> None:
+        (self.b0[:], self.smoothing[:], self.dead_zone[:]), (self.ratio_min[:], self.ratio_max[:], self.rate[:]) = (
+            self._parameters(configs), self._bounds(configs))
+
+    def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated) -> None:
+        _certainty_equivalence_update(self.channels, self.b0, self.smoothing, self.dead_zone, self.ratio_min,
+                                      self.ratio_max, self.rate, self.warmup, self.step, self.b_hat, self.ratio,
+                                      self.anchor, self.last, gains, gain_min, gain_max, e, s, unsaturated)
+
+
 class FrozenGains:
     """No adaptation: the gains stay where they were set (the numbers of MitRule with every
     learning rate 0)."""
@@ -165,8 +256,8 @@ class FrozenGains:
         pass
 
 
-LAWS: dict[str, type[MitRule] | type[LyapunovLaw] | type[FrozenGains]] = {
-    "mit": MitRule, "lyapunov": LyapunovLaw, "none": FrozenGains}
+LAWS: dict[str, type[MitRule] | type[LyapunovLaw] | type[CertaintyEquivalenceLaw] | type[FrozenGains]] = {
+    "mit": MitRule, "lyapunov": LyapunovLaw, "certainty_equivalence": CertaintyEquivalenceLaw, "none": FrozenGains}
 """Law class of each ``law`` of the config's ``adaptation`` union (config.Adaptation)."""
 
 

@@ -108,13 +108,51 @@ class LyapunovAdaptation(StrictModel):
         return self
 
 
+class CertaintyEquivalenceAdaptation(StrictModel):
+    """Indirect (certainty-equivalence) adaptation (adaptation.CertaintyEquivalenceLaw): the
+    channel's gains are its tuned gains g_0 scaled by b_0 / b_hat, the ratio of the control
+    effectiveness the gains were tuned for to the one the drive identifier reports now:
+
+        b_hat += smoothing (s - b_hat)                 only while |e| > dead_zone, after warmup
+        b_hat  = sign(b_0) clip(sign(b_0) b_hat, |b_0| / ratio_max, |b_0| / ratio_min)   (projection)
+        r     += clip(|b_0| / |b_hat| - r, -rate, rate)                                  (rate limit)
+        g      = clip(r g_0, gain_min, gain_max)       for g in kp, ki, kd
+
+    ``nominal_sensitivity`` b_0: the channel sensitivity s (sensitivity_sign times the
+    identifier's d y(k+1)/d u(k), the sensitivity_output's unit per actuator unit) on the
+    vehicle the gains were tuned on, non-zero; ``smoothing`` per sample (dt / T of the
+    estimate's low-pass, in (0, 1]); ``dead_zone`` in the channel error's unit (below it the
+    estimate holds: no excitation, no update); ``warmup_samples``: the estimate holds for this
+    many steps after the start (the identifier's own transient); ``ratio_min`` <= 1 <=
+    ``ratio_max``: the projection's bounds on r; ``rate``: the most r moves per sample.
+    """
+
+    law: Literal["certainty_equivalence"]
+    nominal_sensitivity: float = Field(description="sensitivity_output unit per actuator unit, one step")
+    smoothing: float = Field(gt=0, le=1, description="per sample, dt / T of the estimate's low-pass")
+    dead_zone: float = Field(0.0, ge=0, description="channel-error unit: the estimate holds below this |e|")
+    warmup_samples: int = Field(0, ge=0, description="samples after the start during which the estimate holds")
+    ratio_min: float = Field(gt=0, le=1, description="lowest gain ratio b_0 / b_hat")
+    ratio_max: float = Field(ge=1, description="highest gain ratio b_0 / b_hat")
+    rate: float = Field(gt=0, description="largest change of the gain ratio per sample")
+    live_fields: ClassVar[frozenset[str]] = frozenset(
+        {"nominal_sensitivity", "smoothing", "dead_zone", "ratio_min", "ratio_max", "rate"})
+
+    @model_validator(mode="after")
+    def _check_nominal(self) -> "CertaintyEquivalenceAdaptation":
+        if self.nominal_sensitivity == 0.0:
+            raise ValueError("nominal_sensitivity must be non-zero (its sign is the plant's)")
+        return self
+
+
 class FrozenAdaptation(StrictModel):
     """No adaptation (adaptation.FrozenGains): the gains stay where they were set."""
 
     law: Literal["none"]
 
 
-Adaptation = Annotated[Union[MitAdaptation, LyapunovAdaptation, FrozenAdaptation], Field(discriminator="law")]
+Adaptation = Annotated[Union[MitAdaptation, LyapunovAdaptation, CertaintyEquivalenceAdaptation, FrozenAdaptation],
+                       Field(discriminator="law")]
 """A channel's gain adaptation law, chosen by ``law`` (adaptation.LAWS maps it to its class)."""
 
 

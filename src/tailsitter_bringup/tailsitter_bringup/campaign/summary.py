@@ -14,7 +14,9 @@ Paired comparisons: each variant against the campaign file's first variant, on t
 of the paired differences of success, 1 or 0) and, per tracked variable, the median paired
 difference of the tracking RMS, each with a 95 % percentile-bootstrap interval over the pairs
 (scipy.stats.bootstrap, BOOTSTRAP_RESAMPLES resamples, seeded: the same rows give the same
-numbers).
+numbers). And per phase that has one (MAIN_TRACKING), the phase's main tracking RMS: over the
+pairs where both runs succeeded, the median of the paired ratio variant / reference with its
+bootstrap interval (a ratio of 0.75 is a 25 % cut).
 """
 from __future__ import annotations
 
@@ -34,6 +36,13 @@ PAIR = ["phase", "turbulence", "sensor_noise", "perturbation", "seed"]
 CONFIDENCE = 0.95
 BOOTSTRAP_RESAMPLES = 9999
 BOOTSTRAP_SEED = 0
+
+
+MAIN_TRACKING = {"takeoff": ("theta", "psi"), "landing": ("theta", "psi"), "cruise": ("phi", "theta", "psi")}
+"""Per phase, the tracking_rms variables whose root sum of squares is the phase's main tracking
+RMS (rad): in hover the tilt error (pitch and the body-z angle, the two axes that tilt the
+thrust and so move the vehicle and decide the tilt criteria), in the cruise the whole attitude
+error. Why these: docs/campaigns.md (Main tracking RMS)."""
 
 
 def load_runs(path: Path) -> pd.DataFrame:
@@ -160,6 +169,37 @@ def paired_tables(df: pd.DataFrame, variants: list[str]) -> tuple[pd.DataFrame, 
     return pd.DataFrame(rates), pd.DataFrame(rms)
 
 
+def main_rms(df: pd.DataFrame) -> pd.Series:
+    """Each row's main tracking RMS (MAIN_TRACKING; NaN for a phase without one):
+    sqrt(sum of the variables' RMS squared), the RMS of the error vector's norm."""
+    out = pd.Series(np.nan, index=df.index)
+    for phase, names in MAIN_TRACKING.items():
+        rows = df["phase"] == phase
+        if rows.any() and all(f"tracking_rms.{n}" in df.columns for n in names):
+            out[rows] = np.sqrt(sum(df.loc[rows, f"tracking_rms.{n}"] ** 2 for n in names))
+    return out
+
+
+def main_rms_table(df: pd.DataFrame, variants: list[str]) -> pd.DataFrame:
+    """Per group and variant against ``variants[0]``: the median paired ratio of the main tracking
+    RMS over the pairs where both runs succeeded, with its bootstrap interval."""
+    done = df[df["verdict"] == "success"].assign(main=main_rms(df))
+    done = done[np.isfinite(done["main"])]
+    base = done[done["variant"] == variants[0]].set_index(PAIR)
+    rows = []
+    for variant in variants[1:]:
+        other = done[done["variant"] == variant].set_index(PAIR)
+        both = base.merge(other, left_index=True, right_index=True, suffixes=(".a", ".b"))
+        for key, g in both.groupby(level=PAIR[:-1], sort=False):
+            ratio = (g["main.b"] / g["main.a"]).to_numpy()
+            low, high = bootstrap_interval(ratio, np.median)
+            rows.append({**dict(zip(PAIR[:-1], key)), "variant": variant, "against": variants[0],
+                         "variables": "+".join(MAIN_TRACKING[key[0]]), "pairs": len(ratio),
+                         "reference_median": float(np.median(g["main.a"])), "variant_median": float(np.median(g["main.b"])),
+                         "median_ratio": float(np.median(ratio)), "ci_low": low, "ci_high": high})
+    return pd.DataFrame(rows)
+
+
 def _num(x: float) -> str:
     return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.4g}"
 
@@ -227,6 +267,15 @@ def _paired_section(df: pd.DataFrame, variants: list[str]) -> list[str]:
                                                  for r in rms.itertuples()]
         lines += ["### Tracking RMS (variant minus reference: median of the paired differences)", "",
                   _markdown(shown), ""]
+    main = main_rms_table(df, variants)
+    if not main.empty:
+        shown = _labels(main, keys + ["variables", "pairs"])
+        shown["reference median"] = main["reference_median"].map(_num)
+        shown["variant median"] = main["variant_median"].map(_num)
+        shown["median ratio [95 %]"] = [_interval(r.median_ratio, r.ci_low, r.ci_high) for r in main.itertuples()]
+        lines += ["### Main tracking RMS (variant / reference over the pairs where both succeeded)", "",
+                  "Root sum of squares of the phase's main variables' RMS (rad; summary.MAIN_TRACKING); "
+                  "median of the paired ratios, percentile-bootstrap 95 % interval.", "", _markdown(shown), ""]
     return lines
 
 

@@ -1,0 +1,106 @@
+"""The certainty-equivalence law (adaptation.CertaintyEquivalenceLaw): the gains follow b_0 / b_hat
+through the low-pass, the projection, the rate limit, the dead zone and the warm-up; a gain set
+from outside is the new tuned gain; and it restores the tuned loop on an actuator weaker than the
+one its gains were tuned for."""
+import numpy as np
+import pytest
+from pydantic import ValidationError
+
+from tailsitter_awpid.adaptation import CertaintyEquivalenceLaw
+from tailsitter_awpid.config import CertaintyEquivalenceAdaptation
+from tailsitter_awpid.pid import AdaptiveIncrementalPID
+
+BOUNDS = (np.array([[-10.0, -10.0, -10.0]]), np.array([[10.0, 10.0, 10.0]]))
+
+
+def law(b0=-0.7, smoothing=0.05, dead_zone=0.01, warmup=0, ratio_min=0.5, ratio_max=2.0, rate=0.01):
+    return CertaintyEquivalenceLaw([0], [b0], [smoothing], [dead_zone], [warmup], [ratio_min], [ratio_max], [rate])
+
+
+def steps(ce, gains, s, e=0.1, n=1, unsaturated=True):
+    """Gains after ``n`` updates with sensitivity ``s`` and error ``e`` (a one-channel bank)."""
+    flag = np.array([unsaturated])
+    zero = np.zeros(1)
+    for _ in range(n):
+        ce.update(gains, *BOUNDS, np.array([e]), zero, zero, np.array([s]), flag)
+    return gains
+
+
+def test_the_gains_scale_by_the_nominal_over_the_identified_effectiveness():
+    gains = steps(law(), np.array([[-2.0, -0.02, -0.01]]), s=-0.35, n=2000)  # half the elevator
+    np.testing.assert_allclose(gains, [[-4.0, -0.04, -0.02]], rtol=1e-6)
+    gains = steps(law(), np.array([[-2.0, -0.02, 0.0]]), s=-0.7 / 1.25, n=2000)  # b 0.8 of nominal
+    np.testing.assert_allclose(gains[0, :2], [-2.5, -0.025], rtol=1e-6)
+
+
+def test_the_nominal_effectiveness_leaves_the_tuned_gains():
+    gains = steps(law(), np.array([[-2.0, -0.02, 0.0]]), s=-0.7, n=500)
+    assert gains.tolist() == [[-2.0, -0.02, 0.0]]
+
+
+@pytest.mark.parametrize("s, ratio", [(-0.01, 2.0), (+0.7, 2.0), (-7.0, 0.5), (np.nan, 1.0)])
+def test_projection_keeps_the_ratio_in_its_bounds_whatever_the_identifier_says(s, ratio):
+    """A vanishing or wrong-sign estimate cannot run the gains away; a non-finite one is ignored."""
+    gains = steps(law(), np.array([[-2.0, -0.02, 0.0]]), s=s, n=3000)
+    np.testing.assert_allclose(gains[0, 0], -2.0 * ratio, rtol=1e-9)
+
+
+def test_the_ratio_moves_at_most_rate_per_sample():
+    ce = law(smoothing=1.0, rate=0.01)
+    gains = steps(ce, np.array([[-2.0, -0.02, 0.0]]), s=-0.35, n=10)  # the estimate jumps to half at once
+    np.testing.assert_allclose(gains[0, 0], -2.0 * 1.1, rtol=1e-9)
+
+
+def test_no_update_in_the_dead_zone_during_warm_up_or_in_saturation():
+    for kwargs, e, unsaturated in (({}, 0.005, True), ({"warmup": 1000}, 0.1, True), ({}, 0.1, False)):
+        gains = steps(law(**kwargs), np.array([[-2.0, -0.02, 0.0]]), s=-0.35, e=e, n=500, unsaturated=unsaturated)
+        assert gains.tolist() == [[-2.0, -0.02, 0.0]], kwargs
+
+
+def test_a_gain_set_from_outside_is_the_new_tuned_gain():
+    ce = law()
+    gains = steps(ce, np.array([[-2.0, -0.02, 0.0]]), s=-0.35, n=2000)
+    gains[0, 0] = -3.0  # a parameter change: the gain for the nominal vehicle is now -3
+    gains = steps(ce, gains, s=-0.35, n=1)
+    np.testing.assert_allclose(gains[0, :2], [-6.0, -0.04], rtol=1e-9)
+
+
+def test_parameters_are_validated_with_their_names():
+    good = {"law": "certainty_equivalence", "nominal_sensitivity": -0.7, "smoothing": 0.01, "ratio_min": 0.5,
+            "ratio_max": 2.0, "rate": 0.002}
+    CertaintyEquivalenceAdaptation.model_validate(good)
+    for key, value in (("nominal_sensitivity", 0.0), ("smoothing", 0.0), ("ratio_min", 1.5), ("ratio_max", 0.9),
+                       ("rate", 0.0), ("warmup_samples", -1), ("dead_zone", -0.1)):
+        with pytest.raises(ValidationError, match=key):
+            CertaintyEquivalenceAdaptation.model_validate({**good, key: value})
+
+
+def tilt_loop(b, ce, seconds=40.0, dt=0.01, seed=0):
+    """RMS of theta on theta'' = b u + gust torque (the hover tilt loop, gains tuned for b = -71.5
+    rad/s^2 per rad), with the identifier's estimate of the one-step d q / d u = b dt."""
+    pid = AdaptiveIncrementalPID(gains=[(-2.0, -0.02, 0.0)], gain_min=[(-6.0, -0.06, 0.0)],
+                                 gain_max=[(-1.0, -0.01, 0.0)], u_min=[-0.4], u_max=[0.4], u_initial=[0.0],
+                                 laws=[ce] if ce else [])
+    rng = np.random.default_rng(seed)
+    gust = rng.normal(scale=4.0, size=int(seconds / dt))  # rad/s^2, white
+    estimate = b * dt * (1.0 + 0.2 * rng.normal(size=gust.size))  # a noisy identifier, right on average
+    theta = q = 0.0
+    history = []
+    for d, s in zip(gust, estimate):
+        u = pid.step(np.array([-theta - 0.133 * q]), np.array([s]))[0]
+        q += (b * u - 2.0 * q + d) * dt
+        theta += q * dt
+        history.append(theta)
+    return float(np.sqrt(np.mean(np.square(history[len(history) // 4:])))), pid.gains[0].copy()
+
+
+def test_on_a_half_effective_actuator_the_law_restores_the_tuned_loop():
+    make = lambda: law(b0=-0.715, smoothing=0.01, dead_zone=0.002, rate=0.002)  # noqa: E731
+    tuned, _ = tilt_loop(-71.5, None)
+    nominal, nominal_gains = tilt_loop(-71.5, make())
+    frozen, _ = tilt_loop(-71.5 / 2, None)
+    adaptive, gains = tilt_loop(-71.5 / 2, make())
+    assert frozen > 1.3 * tuned  # the weaker actuator costs tracking with the tuned gains ...
+    assert gains[0] < -3.5  # ... the law doubles the gains (kp -2 -> -4) ...
+    assert adaptive < frozen - 0.8 * (frozen - tuned)  # ... and wins back most of the loss
+    assert abs(nominal_gains[0] + 2.0) < 0.2 and nominal < 1.05 * tuned  # the nominal loop stays tuned
