@@ -2,7 +2,9 @@
 # with its gains frozen (every channel's adaptation law `none`), and the paper's scheme, on the
 # nominal vehicle, on vehicles that differ from the one the gains were tuned on, and on
 # vehicles that change in flight. Paired by seed: the same seed flies the same gusts and noise
-# in every variant. Results and their reading: docs/control.md (Adaptation: measured).
+# in every variant; summary.md compares each variant with `frozen` (success difference and the
+# phase's main tracking RMS, summary.MAIN_TRACKING). Results and their reading: docs/control.md
+# (Adaptation: measured).
 #   python -m tailsitter_bringup.campaign src/tailsitter_bringup/tailsitter_bringup/campaigns/adaptation.yaml
 # Units: scales dimensionless, cm0_offset dimensionless (added to C_m0), times s.
 name: adaptation
@@ -21,7 +23,8 @@ perturbations:                    # sim.perturbation keys, plus sim.faults under
   # faults at t = 10 s: mid take-off, a third into the cruise, an eighth into the landing
   thrust_fault_x0.7: {faults: [{t: 10.0, kind: thrust_scale, value: 0.7}]}
   elevator_fault_x0.5: {faults: [{t: 10.0, kind: surface_effectiveness, channel: delta_e, value: 0.5}]}
-variants:
-  adaptive: {}                         # the phase files as shipped (law lyapunov on the channels it helps)
-  frozen: {freeze_adaptation: true}    # the same gains, law `none` on every channel (config.frozen_adaptation)
+variants:                              # the first is the reference of summary.md's paired tables
+  frozen: {freeze_adaptation: true}    # the shipped gains, law `none` on every channel (config.frozen_adaptation)
+  adaptive: {}                         # the phase files as shipped (docs/control.md, adaptation per channel)
+  certainty_equivalence: {preset: certainty_equivalence}  # gains scaled by b_0 / b_hat from the rls on the surfaces
   paper_scheme: {preset: paper_scheme} # the same gains adapted by eqs 33-35 from the wnn, as the paper prints it

@@ -141,3 +141,14 @@ presets:
           adaptation: {law: mit, learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}}
           gain_min: {kp: -5.25, ki: -0.0525, kd: -0.05}
           gain_max: {kp: -1.75, ki: -0.0175, kd: 0.0}
+  certainty_equivalence:   # the shipped gains scaled by b_0 / b_hat, b_hat the rls's control effectiveness
+    identifiers:           # (docs/control.md, certainty equivalence); b_0: the rls's median on the nominal
+      drive: rls           # vehicle, light turbulence and sensor noise, seeds 0-5; aileron and throttle as
+      run:                 # shipped (their estimates vary 0.17-0.47 and 0.09-0.12 between seeds of one vehicle)
+        rls: {}
+    controller:
+      channels:
+        delta_e:
+          adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.62, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}
+        delta_r:
+          adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.28, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}

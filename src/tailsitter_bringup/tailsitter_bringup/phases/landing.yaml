@@ -153,3 +153,16 @@ presets:
           adaptation: {law: mit, learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}}
           gain_min: {kp: -6.0, ki: -0.06, kd: -0.05}
           gain_max: {kp: -2.0, ki: -0.02, kd: 0.0}
+  certainty_equivalence:   # the shipped gains scaled by b_0 / b_hat, b_hat the rls's control effectiveness
+    identifiers:           # (docs/control.md, certainty equivalence); b_0: the rls's median on the nominal
+      drive: rls           # vehicle, light turbulence and sensor noise, seeds 0-5; throttle: as shipped
+      run:                 # (its closed-loop estimate varies 0.45-0.87 between seeds of the same vehicle)
+        rls: {}
+    controller:
+      channels:
+        delta_a:
+          adaptation: {law: certainty_equivalence, nominal_sensitivity: 0.7, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}
+        delta_e:
+          adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.72, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}
+        delta_r:
+          adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.145, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}
