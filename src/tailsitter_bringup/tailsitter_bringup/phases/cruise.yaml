@@ -25,9 +25,10 @@ initial_state:           # Table 3
     trim and the controller settles it.
 initial_command: trim_level   # level trim of the plant at the initial speed (7.2 m/s)
 identifiers:
-  drive: wnn
-  run:
+  drive: rls               # its sensitivity has the plant's sign and magnitude in turbulence: the
+  run:                     # certainty-equivalence channels scale by it (docs/control.md)
     wnn: {}
+    rls: {}
 controller:
   dt_s: 0.01
   airspeed_filter_s: 0.02   # s, wind-along-path low-pass of the pitot airspeed (docs/control.md)
@@ -58,7 +59,7 @@ controller:
     delta_e:               # u2: pitch (reference from the altitude loop); stiff against the gusts' alpha
       error: {theta: 1.0, q: 0.03}   # the airframe damps pitch itself (M_q = -19.5 /s): zeta 0.8 with this
       gains: {kp: -5.0, ki: -0.05, kd: 0.0}
-      adaptation: {law: none}   # adapted, it followed the stall limiter's noisy reference (heavy vehicle worse)
+      adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.62, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}   # the error-energy law followed the stall limiter's noisy reference; this one restores the tuned loop gain only
       gain_min: {kp: -7.5, ki: -0.075, kd: -0.05}
       gain_max: {kp: -2.5, ki: -0.025, kd: 0.0}
       limits: [-0.4, 0.4]
@@ -100,6 +101,7 @@ deviations:
   - "Table 4 gains are the 'paper' preset; the default gains are tuned for this plant (docs/control.md)."
 presets:
   paper:                   # Table 4 initial gains, same channel errors; bounds +-50 % around them
+    identifiers: {drive: wnn}   # eqs 33-35 from the paper's network
     controller:
       channels:
         delta_a:
@@ -123,7 +125,8 @@ presets:
           gain_min: {kp: 0.00005, ki: 0.00000005, kd: 0.0000005}
           gain_max: {kp: 0.00015, ki: 0.00000015, kd: 0.0000015}
   paper_scheme:            # the shipped gains adapted by eqs 33-35 (MIT rule, Gamma = e * the wnn's
-    controller:            # sensitivity, drive: wnn), bounds +-50 % (docs/control.md)
+    identifiers: {drive: wnn}   # sensitivity), bounds +-50 % (docs/control.md)
+    controller:
       channels:
         delta_a:
           adaptation: {law: mit, learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}}
@@ -141,11 +144,8 @@ presets:
           adaptation: {law: mit, learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}}
           gain_min: {kp: -5.25, ki: -0.0525, kd: -0.05}
           gain_max: {kp: -1.75, ki: -0.0175, kd: 0.0}
-  certainty_equivalence:   # the shipped gains scaled by b_0 / b_hat, b_hat the rls's control effectiveness
-    identifiers:           # (docs/control.md, certainty equivalence); b_0: the rls's median on the nominal
-      drive: rls           # vehicle, light turbulence and sensor noise, seeds 0-5; aileron and throttle as
-      run:                 # shipped (their estimates vary 0.17-0.47 and 0.09-0.12 between seeds of one vehicle)
-        rls: {}
+  certainty_equivalence:   # every surface's gains scaled by b_0 / b_hat from the rls (docs/control.md,
+    # certainty equivalence); b_0: the rls's median on the nominal vehicle, light turbulence, sensor noise, seeds 0-5
     controller:
       channels:
         delta_e:

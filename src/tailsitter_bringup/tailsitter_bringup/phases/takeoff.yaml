@@ -22,9 +22,10 @@ initial_state:           # Table 1
   notes: Table 1 as printed; pd = 0 is the ground, where the vehicle stands at rest on its tail.
 initial_command: trim_hover   # thrust = weight: the vehicle rests on the ground until the PIDs add thrust
 identifiers:
-  drive: wnn
-  run:
+  drive: rls               # its sensitivity has the plant's sign and magnitude in turbulence: the
+  run:                     # certainty-equivalence channels scale by it (docs/control.md)
     wnn: {}
+    rls: {}
 controller:
   dt_s: 0.01
   airspeed_filter_s: 0.5    # s, wind-along-path low-pass of the airspeed (docs/control.md)
@@ -79,7 +80,7 @@ controller:
     delta_r:               # u4: rotation about body z (north in hover): tilts the thrust east/west
       error: {psi: 1.0, r: 0.2}
       gains: {kp: -4.5, ki: -0.045, kd: 0.0}
-      adaptation: {law: none}   # the weakest hover actuator: adapted, it saturated and tipped the landing over
+      adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.145, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}   # the weakest hover actuator: the error-energy law saturated it and tipped the landing over; this one restores its tuned loop gain only
       gain_min: {kp: -6.0, ki: -0.06, kd: -0.05}
       gain_max: {kp: -2.0, ki: -0.02, kd: 0.0}
       limits: [-0.4, 0.4]
@@ -99,6 +100,7 @@ deviations:
   - "The paper's take-off reference is fixed at zero position; here the altitude reference climbs to 10 m (the altitude the criteria hold) at 1 m/s."
 presets:
   paper:                   # Table 2 initial gains, same channel errors; bounds +-50 % around them
+    identifiers: {drive: wnn}   # eqs 33-35 from the paper's network
     controller:
       channels:
         delta_a:
@@ -122,7 +124,8 @@ presets:
           gain_min: {kp: 0.05, ki: 0.05, kd: 0.05}
           gain_max: {kp: 0.15, ki: 0.15, kd: 0.15}
   paper_scheme:            # the shipped gains adapted by eqs 33-35 (MIT rule, Gamma = e * the wnn's
-    controller:            # sensitivity, drive: wnn), bounds +-50 % (docs/control.md)
+    identifiers: {drive: wnn}   # sensitivity), bounds +-50 % (docs/control.md)
+    controller:
       channels:
         delta_a:
           adaptation: {law: mit, learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}}
@@ -140,11 +143,8 @@ presets:
           adaptation: {law: mit, learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}}
           gain_min: {kp: -6.0, ki: -0.06, kd: -0.05}
           gain_max: {kp: -2.0, ki: -0.02, kd: 0.0}
-  certainty_equivalence:   # the shipped gains scaled by b_0 / b_hat, b_hat the rls's control effectiveness
-    identifiers:           # (docs/control.md, certainty equivalence); b_0: the rls's median on the nominal
-      drive: rls           # vehicle, light turbulence and sensor noise, seeds 0-5; throttle: as shipped
-      run:                 # (its closed-loop estimate varies 0.45-0.87 between seeds of the same vehicle)
-        rls: {}
+  certainty_equivalence:   # every surface's gains scaled by b_0 / b_hat from the rls (docs/control.md,
+    # certainty equivalence); b_0: the rls's median on the nominal vehicle, light turbulence, sensor noise, seeds 0-5
     controller:
       channels:
         delta_a:
