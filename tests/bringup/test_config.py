@@ -53,7 +53,7 @@ def test_unknown_identifier_and_drive_are_named(tmp_path):
     path = write_variant(tmp_path, lambda d: d["identifiers"]["run"].update(ekf={}))
     with pytest.raises(PhaseConfigError, match=r"identifiers\.run.*ekf"):
         load_phase(path)
-    path = write_variant(tmp_path, lambda d: d["identifiers"].update(drive="rls"))
+    path = write_variant(tmp_path, lambda d: d["identifiers"].update(drive="wnn_sp"))  # not run
     with pytest.raises(PhaseConfigError, match=r"drive"):
         load_phase(path)
 

@@ -141,7 +141,7 @@ def test_resolved_config_is_read_only_where_the_report_needs_it(tmp_path):
     path = tmp_path / "config.yaml"
     path.write_text(yaml.safe_dump(data))
     config = load_run_config(path)
-    assert (config.phase, config.drive) == ("cruise", "wnn")
+    assert (config.phase, config.drive) == ("cruise", "rls")
     data["criteria"]["rms_roll_error"]["threshold"] = "low"
     path.write_text(yaml.safe_dump(data))
     with pytest.raises(ReportError, match="criteria"):

@@ -47,7 +47,7 @@ def test_live_graph_topics_parameters_and_ctrl_c(tmp_path, bringup, observer):
     assert use_sim_time.bool_value is True and rate.double_value == cfg.sim.rate_hz
     answer = call_service(observer, GetParameters, "/wnn_id/get_parameters",
                    GetParameters.Request(names=["identifiers.drive", "realtime"]))
-    assert answer.values[0].string_value == "wnn" and answer.values[1].bool_value is True
+    assert answer.values[0].string_value == cfg.identifiers.drive and answer.values[1].bool_value is True
     answer = call_service(observer, GetParameters, "/sim/get_parameters",
                    GetParameters.Request(names=["sim.rate_hz", "steps"]))
     assert answer.values[0].double_value == 100.0 and answer.values[1].integer_value == 6000
