@@ -104,3 +104,13 @@ def test_on_a_half_effective_actuator_the_law_restores_the_tuned_loop():
     assert gains[0] < -3.5  # ... the law doubles the gains (kp -2 -> -4) ...
     assert adaptive < frozen - 0.8 * (frozen - tuned)  # ... and wins back most of the loss
     assert abs(nominal_gains[0] + 2.0) < 0.2 and nominal < 1.05 * tuned  # the nominal loop stays tuned
+
+
+def test_parameters_change_in_flight_and_the_ratio_carries_on():
+    ce = law(rate=0.001)
+    gains = steps(ce, np.array([[-2.0, -0.02, 0.0]]), s=-0.35, n=100)  # ratio 1.1 after 100 samples
+    new = CertaintyEquivalenceAdaptation(law="certainty_equivalence", nominal_sensitivity=-0.7, smoothing=0.05,
+                                         dead_zone=0.01, ratio_min=0.5, ratio_max=2.0, rate=0.01)
+    ce.reconfigure([new], np.inf)
+    gains = steps(ce, gains, s=-0.35, n=10)
+    np.testing.assert_allclose(gains[0, 0], -2.0 * 1.2, rtol=1e-6)

@@ -215,21 +215,20 @@ class CertaintyEquivalenceLaw:
     @classmethod
     def from_config(cls, channels: Sequence[int], configs: Sequence[CertaintyEquivalenceAdaptation],
                     sensitivity_clip: float) -> "CertaintyEquivalenceLaw":
-        return cls(channels, *cls._parameters(configs), [c.warmup_samples for c in configs],
-                   *cls._bounds(configs))
+        return cls(channels, *cls._parameters(configs))
 
     @staticmethod
     def _parameters(configs: Sequence[CertaintyEquivalenceAdaptation]):
-        return ([c.nominal_sensitivity for c in configs], [c.smoothing for c in configs],
-                [c.dead_zone for c in configs])
+        return tuple([getattr(c, name) for c in configs] for name in CertaintyEquivalenceLaw.FIELDS)
 
-    @staticmethod
-    def _bounds(configs: Sequence[CertaintyEquivalenceAdaptation]):
-        return [c.ratio_min for c in configs], [c.ratio_max for c in configs], [c.rate for c in configs]
+    FIELDS = ("nominal_sensitivity", "smoothing", "dead_zone", "warmup_samples", "ratio_min", "ratio_max", "rate")
+    """The config fields, in the constructor's order."""
 
     def reconfigure(self, configs: Sequence[CertaintyEquivalenceAdaptation], sensitivity_clip: float) -> None:
-        (self.b0[:], self.smoothing[:], self.dead_zone[:]), (self.ratio_min[:], self.ratio_max[:], self.rate[:]) = (
-            self._parameters(configs), self._bounds(configs))
+        values = self._parameters(configs)
+        for array, new in zip((self.b0, self.smoothing, self.dead_zone, self.warmup, self.ratio_min,
+                               self.ratio_max, self.rate), values):
+            array[:] = new
 
     def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated) -> None:
         _certainty_equivalence_update(self.channels, self.b0, self.smoothing, self.dead_zone, self.ratio_min,

@@ -136,7 +136,7 @@ class CertaintyEquivalenceAdaptation(StrictModel):
     ratio_max: float = Field(ge=1, description="highest gain ratio b_0 / b_hat")
     rate: float = Field(gt=0, description="largest change of the gain ratio per sample")
     live_fields: ClassVar[frozenset[str]] = frozenset(
-        {"nominal_sensitivity", "smoothing", "dead_zone", "ratio_min", "ratio_max", "rate"})
+        {"nominal_sensitivity", "smoothing", "dead_zone", "warmup_samples", "ratio_min", "ratio_max", "rate"})
 
     @model_validator(mode="after")
     def _check_nominal(self) -> "CertaintyEquivalenceAdaptation":
