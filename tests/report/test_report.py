@@ -34,7 +34,7 @@ def _run_folder(synthetic_run):
         t=synthetic_run.t, x_true=x13, x_meas=x13, commands=synthetic_run.delta,
         Va=np.linalg.norm(x13[:, 3:6], axis=1),
         reference=np.array([x13_from_state12(y) for y in synthetic_run.reference]),
-        gains=synthetic_run.gains, estimates={"wnn": synthetic_run.estimate},
+        gains=synthetic_run.gains, estimates={config.identifiers.drive: synthetic_run.estimate},
         events=list(synthetic_run.events),
     )
     metrics = compute_metrics(rec, config.criteria, "cruise", "inprocess", 0, 0.25)
@@ -56,8 +56,10 @@ def test_report_has_every_figure_and_table_and_the_runs_rms(synthetic_report):
     assert report.metrics["tracking_rms"].keys() == recorded["tracking_rms"].keys()
     for key, value in recorded["tracking_rms"].items():
         assert math.isclose(report.metrics["tracking_rms"][key], value, rel_tol=1e-9), key
-    for key, value in recorded["identification_rms"]["wnn"].items():
-        assert math.isclose(report.metrics["identification_rms"]["wnn"][key], value, rel_tol=1e-9), key
+    assert report.metrics["identification_rms"]  # the drive identifier's, recomputed from the recording
+    for name, rms in report.metrics["identification_rms"].items():
+        for key, value in recorded["identification_rms"][name].items():
+            assert math.isclose(rms[key], value, rel_tol=1e-9), (name, key)
     assert report.metrics["verdict"] == recorded["verdict"]
 
     text = report.path.read_text()
@@ -77,8 +79,8 @@ def test_a_different_metrics_json_is_named(synthetic_report):
     _, recorded, report = synthetic_report
     changed = copy.deepcopy(recorded)
     changed["tracking_rms"]["pn"] *= 1.001
-    changed["identification_rms"]["wnn"]["theta"] = None
-    assert rms_mismatches(report.metrics, changed) == ["tracking_rms.pn", "identification_rms.wnn.theta"]
+    changed["identification_rms"]["rls"]["theta"] = None
+    assert rms_mismatches(report.metrics, changed) == ["tracking_rms.pn", "identification_rms.rls.theta"]
     assert rms_mismatches(report.metrics, recorded) == []
 
 
