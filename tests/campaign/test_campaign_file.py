@@ -75,7 +75,7 @@ def test_shipped_campaigns_validate_and_resolve():
     assert all(cfg.sim.sensor_noise.enabled for cfg in robustness.configs.values())
     adaptation = resolve(load_campaign(campaign_path("adaptation")))  # the mission in every variant (issue 12)
     assert {(r.phase, r.variant) for r in adaptation.runs if r.phase == "mission"} == {
-        ("mission", v) for v in ("adaptive", "frozen", "paper_scheme")}
+        ("mission", v) for v in ("adaptive", "frozen", "certainty_equivalence", "paper_scheme")}
     smoke = resolve(load_campaign(campaign_path("smoke")))
     assert len(smoke.runs) == 2 * 2 * 2 * 2 * 2  # phases x seeds x turbulence x perturbations x variants
 

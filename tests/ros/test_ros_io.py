@@ -345,7 +345,7 @@ def test_every_per_step_topic_is_published_as_its_row_declares():
     """GraphNode.publish lays a value out by the table row alone (type, axes, frame): for every
     per-step topic the same message as the hand-built one, exact, with the row's frame."""
     for row in topics.TOPICS:
-        if row.name == topics.EVENTS:  # JSON events: GraphNode.event
+        if row.type == "std_msgs/msg/String":  # not per step: the events (GraphNode.event), the mode (below)
             continue
         shape = tuple(len(names) for _, names in row.axes)
         value, t_ns = RNG.normal(size=shape), int(RNG.integers(0, 10**12))
@@ -361,5 +361,5 @@ def test_every_per_step_topic_is_published_as_its_row_declares():
 
 def test_a_string_topic_needs_no_code_of_its_own():
     """A String row (a mode, say) publishes its value's text: declaring the row is enough."""
-    cdr = ros_io.encode(topics.EVENTS, "hover", 0)
-    assert deserialize_message(cdr, ros_io.message_type(topics.EVENTS)).data == "hover"
+    cdr = ros_io.encode(topics.MODE, "hover", 0)
+    assert deserialize_message(cdr, ros_io.message_type(topics.MODE)).data == "hover"

@@ -371,3 +371,24 @@ presets:
             adaptation: {law: mit, learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}}
             gain_min: {kp: -5.25, ki: -0.0525, kd: -0.05}
             gain_max: {kp: -1.75, ki: -0.0175, kd: 0.0}
+  certainty_equivalence:   # the single phases' preset on each channel set that has one (docs/control.md,
+    # certainty equivalence): the hover and landing sets as takeoff.yaml's and landing.yaml's, fixed_wing
+    # as cruise.yaml's (b_0 of each from its phase); the transition set keeps its law (its effectiveness
+    # changes with the airspeed: no one b_0). The rls runs and drives, so the transition's MIT rule
+    # takes the rls's sensitivity here instead of the wnn's
+    identifiers: {drive: rls, run: {wnn: {}, rls: {}}}
+    controller:
+      channels: &hover_certainty_equivalence
+        delta_a:
+          adaptation: {law: certainty_equivalence, nominal_sensitivity: 0.7, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}
+        delta_e:
+          adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.72, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}
+        delta_r:
+          adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.145, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}
+      channel_sets:
+        landing: *hover_certainty_equivalence
+        fixed_wing:
+          delta_e:
+            adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.62, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}
+          delta_r:
+            adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.28, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}
