@@ -6,6 +6,7 @@ import pytest
 import yaml
 from pydantic import BaseModel
 
+from tailsitter_sim import signals
 from tailsitter_sim.ros import topics
 from tailsitter_sim.ros.params import flatten, params_file_text, unflatten
 
@@ -31,13 +32,13 @@ def test_x13_odometry_round_trip_is_exact_through_cdr():
 
 def test_arrays_keep_shape_labels_and_bits():
     sensitivity = RNG.normal(size=(12, 4))
-    msg = _through_cdr(ros_io.multiarray(sensitivity, topics.SENSITIVITY_AXES))
+    msg = _through_cdr(ros_io.multiarray(sensitivity, signals.SENSITIVITY_AXES))
     assert msg.layout.dim[0].label.startswith("output=pn,pe,pd,")
     assert msg.layout.dim[1].label == "input=delta_a,delta_e,delta_t,delta_r"
     assert [d.stride for d in msg.layout.dim] == [48, 4]
     assert np.array_equal(ros_io.array_from_multiarray(msg), sensitivity)
     with pytest.raises(ValueError, match="does not match"):
-        ros_io.multiarray(np.zeros(3), topics.Y12_AXES)
+        ros_io.multiarray(np.zeros(3), signals.Y12_AXES)
 
 
 def test_actuators_by_name_and_bad_names_named():
@@ -208,15 +209,15 @@ def test_vector3_stamped_cdr_equals_rclpy_bit_for_bit():
 def test_multiarray_cdr_equals_rclpy_bit_for_bit():
     """Sensitivity, errors, estimates and gains go out as CDR bytes made without rclpy."""
     sensitivity = RNG.normal(size=(12, 4))
-    cdr = ros_io.multiarray_cdr(sensitivity, topics.SENSITIVITY_AXES)
-    assert cdr == serialize_message(ros_io.multiarray(sensitivity, topics.SENSITIVITY_AXES))
-    decoded = ros_io.array_from_multiarray_cdr(cdr, topics.SENSITIVITY_AXES)
+    cdr = ros_io.multiarray_cdr(sensitivity, signals.SENSITIVITY_AXES)
+    assert cdr == serialize_message(ros_io.multiarray(sensitivity, signals.SENSITIVITY_AXES))
+    decoded = ros_io.array_from_multiarray_cdr(cdr, signals.SENSITIVITY_AXES)
     assert np.array_equal(decoded, sensitivity)
-    gains = ros_io.multiarray_cdr(np.ones((4, 3)), topics.GAIN_AXES)
+    gains = ros_io.multiarray_cdr(np.ones((4, 3)), signals.GAIN_AXES)
     with pytest.raises(ValueError, match="not laid out as"):
-        ros_io.array_from_multiarray_cdr(gains, topics.SENSITIVITY_AXES)
+        ros_io.array_from_multiarray_cdr(gains, signals.SENSITIVITY_AXES)
     with pytest.raises(ValueError, match="does not match"):
-        ros_io.multiarray_cdr(np.zeros(3), topics.Y12_AXES)
+        ros_io.multiarray_cdr(np.zeros(3), signals.Y12_AXES)
 
 
 class _Unacked:
@@ -281,11 +282,11 @@ def test_undecodable_state_sensitivity_and_air_data_are_rejected_inputs():
     try:
         state = ros_io.odometry_cdr(np.arange(13.0), 7)
         assert node.decoded(topics.STATE_MEASURED, ros_io.x13_from_odometry_cdr, state)[0] == 7
-        sensitivity = ros_io.multiarray_cdr(np.zeros((12, 4)), topics.SENSITIVITY_AXES)
+        sensitivity = ros_io.multiarray_cdr(np.zeros((12, 4)), signals.SENSITIVITY_AXES)
         cases = [(topics.STATE_MEASURED, ros_io.x13_from_odometry_cdr, state[:40]),
                  (topics.STATE_MEASURED, ros_io.x13_from_odometry_cdr, b"\x01\x00" + state[2:]),
                  (topics.WNN_SENSITIVITY,
-                  lambda cdr: ros_io.array_from_multiarray_cdr(cdr, topics.SENSITIVITY_AXES),
+                  lambda cdr: ros_io.array_from_multiarray_cdr(cdr, signals.SENSITIVITY_AXES),
                   sensitivity[:-8]),
                  (topics.AIR_DATA_MEASURED, ros_io.values_from_vector3_stamped_cdr, b"")]
         for topic, decode, bad in cases:

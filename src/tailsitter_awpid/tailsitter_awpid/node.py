@@ -30,6 +30,7 @@ from std_msgs.msg import String
 
 from tailsitter_sim.ros import io as ros_io, topics
 from tailsitter_sim.ros.live import LiveParameters
+from tailsitter_sim.signals import SENSITIVITY_AXES
 
 
 class ControllerCore(Protocol):
@@ -86,7 +87,7 @@ class PhaseCommandCore:
 
 
 def _sensitivity_from_cdr(cdr: bytes) -> np.ndarray:
-    return ros_io.array_from_multiarray_cdr(cdr, topics.SENSITIVITY_AXES)
+    return ros_io.array_from_multiarray_cdr(cdr, SENSITIVITY_AXES)
 
 
 class AwpidNode(ros_io.GraphNode):

@@ -4,13 +4,16 @@ Two layers:
 
 - ``open_bag`` / ``BagError``: open any rosbag2 bag directory with a clear error naming it.
   Shared by ``replay`` (raw CDR bytes) and ``report`` (arrays).
-- ``read_run``: the project's recorded topics (the topic table of docs/ros.md) as numpy arrays on the sim clock. This module is the one place
+- ``read_run``: the recorded topics of the signal table (``tailsitter_sim.signals``; each
+  decoded by its message type and its row's layout) as numpy arrays on the sim clock.
+  ``flight_record``: the recorded signals of that table. This module is the one place
   that turns *rosbags* message objects into arrays; the live nodes use
   ``tailsitter_sim.ros.io`` for rclpy message objects.
 
 Times are sim time. Stamped messages use their ``header.stamp``. Unstamped arrays (gains, WNN
 error and sensitivity) take the stamp of the stamped message their node publishes with them
-each step (gains with ``reference``, WNN arrays with ``wnn/estimate``), paired in order; events
+each step (the publication's ``stamped_with``: gains with ``reference``, WNN arrays with
+``wnn/estimate``), paired in order; events
 carry their own ``t``. Where that is not possible the recorded log time is mapped through the
 recorded ``/clock`` (the last clock value logged at or before it), so a recorder that logs
 wall time still lines up.
@@ -34,14 +37,15 @@ from rosbags.typesys import Stores, get_typestore
 from tqdm import tqdm
 
 from tailsitter_bringup.flight.metrics import FlightRecord
-from tailsitter_bringup.flight.signals import SIGNALS
-from tailsitter_sim.frames import STATE_NAMES, X13_NAMES, state12_from_x13
+from tailsitter_sim.frames import STATE_NAMES, state12_from_x13
+from tailsitter_sim.ros import topics
 from tailsitter_sim.ros.topics import (
     ACTUATORS, AIR_DATA, AIR_DATA_MEASURED, AWPID_GAINS, CLOCK, EULER, EVENTS,
     FLIGHT_EVENT_ORIGINS, IDENTIFIER_COUNTERS_EVENT, IDENTIFIER_NAMES, PARAMETER_EVENT, REFERENCE,
     SIM, STATE, STATE_MEASURED, WIND_ESTIMATE, WNN_ERROR, WNN_ESTIMATE, WNN_SENSITIVITY, identifier_estimate,
-    BY_NAME, parameter_event_name,
+    parameter_event_name,
 )
+from tailsitter_sim.signals import SIGNALS, Signal, recorded
 
 NS_PER_S = 1_000_000_000
 #: Errors the rosbags readers raise on a missing, unreadable or corrupt bag.
@@ -131,35 +135,48 @@ class Event:
         return obj if isinstance(obj, dict) else {}
 
 
+def _recorded_topic(topic: str, doc: str) -> property:
+    """A RunData attribute: the series of ``topic`` (None if the bag does not have it)."""
+    return property(lambda self: self.series.get(topic), doc=doc)
+
+
 @dataclass(frozen=True)
 class RunData:
-    """The project's recorded topics as arrays (``None`` for a topic the bag does not have).
+    """The recorded topics of the signal table (``signals``) as arrays.
 
-    ``state``, ``measured``, ``estimate``, ``reference``: x13 (columns ``X13_NAMES``);
-    ``euler``: phi theta psi (rad); ``actuators``: delta_a delta_e delta_t delta_r (rad,
-    throttle 0..1); ``air_data``, ``measured_air_data``: Va alpha beta (m/s, rad);
-    ``gains``, ``wnn_error``, ``sensitivity``: the Float64MultiArray data, flattened
-    row-major, labelled ``row.col`` from the layout; ``identifier_estimates``: per identifier
-    name, its exact y_hat(k) (12, paper state order) from ``identifiers/<name>/estimate``;
-    ``wind_estimate``: the controller's wind estimate x y z (NED, m/s).
+    ``series``: by topic, every table topic the bag has that carries numbers: an Odometry as
+    x13 (columns ``X13_NAMES``), a Vector3Stamped or an Imu by the row's labels, a JointState
+    by its joint names, a Float64MultiArray's data flattened row-major, labelled ``row.col``
+    from its layout. The attributes name the project's topics (None for a topic the bag does
+    not have): ``state``, ``measured``, ``estimate``, ``reference``, ``euler`` (phi theta psi,
+    rad), ``actuators``, ``air_data``, ``measured_air_data`` (Va alpha beta), ``gains``,
+    ``wnn_error``, ``sensitivity``, ``wind_estimate``; ``identifier_estimates`` per identifier
+    name its exact y_hat(k) (12, paper state order).
     """
 
     source: Path
-    state: Series
-    measured: Series | None
-    estimate: Series | None
-    reference: Series | None
-    euler: Series | None
-    actuators: Series | None
-    gains: Series | None
-    wnn_error: Series | None
-    sensitivity: Series | None
+    series: dict[str, Series]
     events: tuple[Event, ...]
-    air_data: Series | None = None
-    measured_air_data: Series | None = None
-    wind_estimate: Series | None = None
-    identifier_estimates: dict[str, Series] = field(default_factory=dict)
     message_counts: dict[str, int] = field(default_factory=dict)
+    signals: dict[str, Signal] = field(default_factory=lambda: SIGNALS)
+
+    state = _recorded_topic(STATE, "true state x13")
+    measured = _recorded_topic(STATE_MEASURED, "measured state x13")
+    estimate = _recorded_topic(WNN_ESTIMATE, "the drive identifier's estimate, x13")
+    reference = _recorded_topic(REFERENCE, "the controller's reference, x13")
+    euler = _recorded_topic(EULER, "phi theta psi (rad) of the true state")
+    actuators = _recorded_topic(ACTUATORS, "delta_a delta_e delta_t delta_r (rad, throttle 0..1)")
+    gains = _recorded_topic(AWPID_GAINS, "kp ki kd per channel, labelled channel.gain")
+    wnn_error = _recorded_topic(WNN_ERROR, "the drive identifier's error e(k), y12")
+    sensitivity = _recorded_topic(WNN_SENSITIVITY, "the drive identifier's sensitivity, output.input")
+    air_data = _recorded_topic(AIR_DATA, "true Va alpha beta (m/s, rad)")
+    measured_air_data = _recorded_topic(AIR_DATA_MEASURED, "measured Va alpha beta (m/s, rad)")
+    wind_estimate = _recorded_topic(WIND_ESTIMATE, "the controller's wind estimate x y z (NED, m/s)")
+
+    @property
+    def identifier_estimates(self) -> dict[str, Series]:
+        return {name: self.series[identifier_estimate(name)] for name in IDENTIFIER_NAMES
+                if identifier_estimate(name) in self.series}
 
     def y12(self, name: str) -> Series | None:
         """The paper's 12-state vector of an x13 series (``state``, ``estimate``, ...)."""
@@ -223,22 +240,30 @@ def _event(log_t: float, text: str) -> Event:
     return Event(log_t if t is None else float(t), str(obj.get("kind", text)), text)
 
 
-_ODOMETRY = {STATE: "state", STATE_MEASURED: "measured", WNN_ESTIMATE: "estimate",
-             REFERENCE: "reference"}
-#: Vector3Stamped topics: (field, the x y z labels of the topic table's row)
-_VECTOR3 = {topic_name: (field, BY_NAME[topic_name].labels) for topic_name, field in (
-    (EULER, "euler"), (AIR_DATA, "air_data"), (AIR_DATA_MEASURED, "measured_air_data"),
-    (WIND_ESTIMATE, "wind_estimate"))}
-_IDENTIFIER_ESTIMATES = {identifier_estimate(name): f"identifier.{name}" for name in IDENTIFIER_NAMES}
-_MULTIARRAY = {AWPID_GAINS: "gains", WNN_ERROR: "wnn_error", WNN_SENSITIVITY: "sensitivity",
-               **_IDENTIFIER_ESTIMATES}
-#: Unstamped arrays and the stamped message published with them, once per step, by the same node.
-_PARTNER = {"gains": "reference", "wnn_error": "estimate", "sensitivity": "estimate",
-            **{field: "estimate" for field in _IDENTIFIER_ESTIMATES.values()}}
+def _vector3(msg) -> list[float]:
+    v = msg.vector
+    return [v.x, v.y, v.z]
+
+
+def _imu(msg) -> list[float]:
+    """e0..e3, body rates, specific force of a sensor_msgs/Imu (orientation (x, y, z, w))."""
+    q, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
+    return [q.w, q.x, q.y, q.z, w.x, w.y, w.z, a.x, a.y, a.z]
+
+
+_DECODERS = {
+    "nav_msgs/msg/Odometry": lambda msg, row: (_x13_from_odometry(msg), row.labels),
+    "geometry_msgs/msg/Vector3Stamped": lambda msg, row: (_vector3(msg), row.labels),
+    "sensor_msgs/msg/Imu": lambda msg, row: (_imu(msg), row.labels),
+    "sensor_msgs/msg/JointState": lambda msg, row: (list(msg.position), tuple(msg.name)),
+    "std_msgs/msg/Float64MultiArray": lambda msg, row: (list(msg.data), _multiarray_labels(msg)),
+}
+"""Message type -> (rosbags message, table row) -> (values, column labels): every type of the
+table that carries numbers (``/clock`` and the String topics are read apart)."""
 
 
 class _Collector:
-    """Accumulates (t_ns, row) per field while the bag is read."""
+    """Accumulates (t_ns, row) per topic while the bag is read."""
 
     def __init__(self) -> None:
         self.t_ns: dict[str, list[int]] = {}
@@ -250,11 +275,9 @@ class _Collector:
         self.rows.setdefault(name, []).append(row)
         self.labels.setdefault(name, labels)
 
-    def series(self, name: str) -> Series | None:
-        if name not in self.t_ns:
-            return None
-        return Series(np.asarray(self.t_ns[name], dtype=np.int64),
-                      np.asarray(self.rows[name], dtype=float), self.labels[name])
+    def series(self) -> dict[str, Series]:
+        return {name: Series(np.asarray(t, dtype=np.int64), np.asarray(self.rows[name], dtype=float),
+                             self.labels[name]) for name, t in self.t_ns.items()}
 
 
 def _sim_time_ns(log_ns: np.ndarray, clock_log_ns: np.ndarray, clock_ns: np.ndarray) -> np.ndarray:
@@ -265,30 +288,34 @@ def _sim_time_ns(log_ns: np.ndarray, clock_log_ns: np.ndarray, clock_ns: np.ndar
     return np.where(i >= 0, clock_ns[np.clip(i, 0, None)], clock_ns[0])
 
 
-def _stamp_unstamped(out: _Collector, name: str, log_ns: list[int], clock: tuple) -> None:
-    """Give the unstamped array ``name`` the stamps of its partner when both have one message
-    per step (the i-th with the i-th), else the recorded /clock at its log time."""
-    partner = out.t_ns.get(_PARTNER[name], [])
-    out.t_ns[name] = (list(partner) if len(partner) == len(log_ns) else
-                      _sim_time_ns(np.array(log_ns, dtype=np.int64), *clock).tolist())
+def _stamp_unstamped(out: _Collector, row: topics.Topic, log_ns: list[int], clock: tuple) -> None:
+    """Give the unstamped array of ``row`` the stamps of its partner (``stamped_with``) when
+    both have one message per step (the i-th with the i-th), else the recorded /clock at its
+    log time."""
+    partner = out.t_ns.get(row.stamped_with, [])
+    out.t_ns[row.name] = (list(partner) if len(partner) == len(log_ns) else
+                          _sim_time_ns(np.array(log_ns, dtype=np.int64), *clock).tolist())
 
 
-def read_run(run_dir: str | Path, progress: bool | None = None) -> RunData:
-    """Read the project's topics of the bag in ``run_dir`` into arrays (see ``RunData``).
+def read_run(run_dir: str | Path, progress: bool | None = None,
+             signals: dict[str, Signal] = SIGNALS) -> RunData:
+    """Read the topics of the signal table ``signals`` in the bag in ``run_dir`` into arrays
+    (see ``RunData``).
 
     ``progress``: show a tqdm progress bar (default: when stderr is a terminal). Raises
     ``BagError`` naming ``run_dir`` for a missing or corrupt bag or one without ``state``.
     """
     path = Path(run_dir)
     show = sys.stderr.isatty() if progress is None else progress
+    table = {row.name: row for row in topics.rows(signals)}
     out = _Collector()
     log_ns: dict[str, list[int]] = {}
     event_msgs: list[tuple[int, str]] = []
     clock_log_ns: list[int] = []
     clock_ns: list[int] = []
     with open_bag(path) as reader:
-        wanted = [c for c in reader.connections
-                  if c.topic in (*_ODOMETRY, *_MULTIARRAY, *_VECTOR3, ACTUATORS, EVENTS, CLOCK)]
+        wanted = [c for c in reader.connections if c.topic in table
+                  and (c.msgtype in _DECODERS or c.topic in (EVENTS, CLOCK))]
         counts = {c.topic: c.msgcount for c in reader.connections}
         total = sum(c.msgcount for c in wanted)
         for c, t_log, raw in tqdm(iter_raw(reader, wanted, source=path), total=total,
@@ -297,42 +324,28 @@ def read_run(run_dir: str | Path, progress: bool | None = None) -> RunData:
                 msg = reader.deserialize(raw, c.msgtype)
             except _READ_ERRORS as exc:
                 raise BagError(f"{path}: cannot decode a {c.msgtype} on {c.topic}: {exc}") from None
-            if c.topic in _ODOMETRY:
-                out.add(_ODOMETRY[c.topic], _stamp_ns(msg.header.stamp), _x13_from_odometry(msg),
-                        X13_NAMES)
-            elif c.topic in _VECTOR3:
-                v = msg.vector
-                name, labels = _VECTOR3[c.topic]
-                out.add(name, _stamp_ns(msg.header.stamp), [v.x, v.y, v.z], labels)
-            elif c.topic == ACTUATORS:
-                out.add("actuators", _stamp_ns(msg.header.stamp), list(msg.position), tuple(msg.name))
-            elif c.topic == CLOCK:
+            if c.topic == CLOCK:
                 clock_log_ns.append(t_log)
                 clock_ns.append(_stamp_ns(msg.clock))
             elif c.topic == EVENTS:
                 event_msgs.append((t_log, msg.data))
             else:
-                name = _MULTIARRAY[c.topic]
-                out.add(name, 0, list(msg.data), _multiarray_labels(msg))
-                log_ns.setdefault(name, []).append(t_log)
-    if "state" not in out.t_ns:
+                row = table[c.topic]
+                values, labels = _DECODERS[c.msgtype](msg, row)
+                if hasattr(msg, "header"):
+                    out.add(c.topic, _stamp_ns(msg.header.stamp), values, labels)
+                else:
+                    out.add(c.topic, 0, values, labels)
+                    log_ns.setdefault(c.topic, []).append(t_log)
+    if STATE not in out.t_ns:
         raise BagError(f"{path}: the bag has no {STATE} messages (topics: {', '.join(sorted(counts))})")
     clock = (np.array(clock_log_ns, dtype=np.int64), np.array(clock_ns, dtype=np.int64))
     for name, logged in log_ns.items():
-        _stamp_unstamped(out, name, logged, clock)
+        _stamp_unstamped(out, table[name], logged, clock)
     event_t = _sim_time_ns(np.array([t for t, _ in event_msgs], dtype=np.int64), *clock)
     events = tuple(_event(t / NS_PER_S, text) for t, (_, text) in zip(event_t, event_msgs))
-    return RunData(
-        source=path, state=out.series("state"), measured=out.series("measured"),
-        estimate=out.series("estimate"), reference=out.series("reference"),
-        euler=out.series("euler"), actuators=out.series("actuators"), gains=out.series("gains"),
-        wnn_error=out.series("wnn_error"), sensitivity=out.series("sensitivity"),
-        events=events, air_data=out.series("air_data"),
-        measured_air_data=out.series("measured_air_data"), wind_estimate=out.series("wind_estimate"),
-        identifier_estimates={name: out.series(f"identifier.{name}") for name in IDENTIFIER_NAMES
-                              if f"identifier.{name}" in out.t_ns},
-        message_counts=counts,
-    )
+    return RunData(source=path, series=out.series(), events=events, message_counts=counts,
+                   signals=signals)
 
 
 def _rows_at(series: Series, t_ns: np.ndarray) -> np.ndarray:
@@ -349,13 +362,22 @@ def _columns(series: Series, names: Iterable[str]) -> Series:
     return Series(series.t_ns, series.values[:, [series.labels.index(n) for n in names]], tuple(names))
 
 
+def _record_topics(signals: dict[str, Signal]) -> dict[str, tuple[str, Signal]]:
+    """Record key -> (topic, signal) of every recorded signal the graph publishes."""
+    out = {}
+    for signal in recorded(signals).values():
+        for identifier in (IDENTIFIER_NAMES if signal.per_identifier else (None,)):
+            if signal.topic(identifier) is not None:
+                out[signal.key(identifier)] = (signal.topic(identifier), signal)
+    return out
+
+
 def _step_series(run: RunData) -> dict[str, Series]:
-    """Every recorded per-step series a FlightRecord takes, by topic: each must hold every step."""
-    series = {STATE: run.state, STATE_MEASURED: run.measured, ACTUATORS: run.actuators,
-              AIR_DATA: run.air_data, REFERENCE: run.reference, AWPID_GAINS: run.gains,
-              WNN_ESTIMATE: run.estimate, WIND_ESTIMATE: run.wind_estimate,
-              **{identifier_estimate(n): s for n, s in run.identifier_estimates.items()}}
-    return {topic: s for topic, s in series.items() if s is not None}
+    """Every recorded per-step series a FlightRecord takes, by topic (the recorded signals'
+    topics but ``/clock``, and ``wnn/estimate``, the estimate of recordings from before the
+    per-identifier topics): each must hold every step."""
+    wanted = [topic for topic, _ in _record_topics(run.signals).values() if topic != CLOCK]
+    return {topic: run.series[topic] for topic in (*wanted, WNN_ESTIMATE) if topic in run.series}
 
 
 def answered_stamps(run: RunData) -> np.ndarray:
@@ -388,8 +410,9 @@ def lost_messages(run: RunData) -> dict[str, int]:
     steps = int(end.get("steps", np.searchsorted(stamps, run.actuators.t_ns.max(), side="right")))
     stamps = stamps[:steps]
     lost = {"(every topic)": steps - len(stamps)} if len(stamps) < steps else {}
+    table = {row.name: row for row in topics.rows(run.signals)}
     for topic, s in series.items():
-        if topic in _MULTIARRAY:  # unstamped: after a loss their times are log times, so count
+        if not table[topic].stamped:  # after a loss their times are log times, so count
             missing = len(stamps) - len(s.t_ns)
         else:
             missing = len(np.setdiff1d(stamps, s.t_ns))
@@ -427,30 +450,28 @@ def flight_record(run: RunData, identifier: str = "wnn") -> FlightRecord:
     way from a recording to metrics, for lockstep and real-time runs alike.
 
     Steps are the state stamps with every per-step series recorded (``answered_stamps``; check
-    ``lost_messages`` for steps the recording lost), in order. Each declared signal
-    (flight.signals) is its topic's ``labels`` columns at those steps (a per-identifier one from
-    each identifier's topic); ``events`` the flight's events; ``identifier_counters`` wnn_id's
-    final ``identifier_counters`` event. Recordings made before those topics existed (no
+    ``lost_messages`` for steps the recording lost), in order. Each recorded signal of the
+    table the run was read with (``run.signals``) is its topic's ``record_labels`` columns at
+    those steps (a per-identifier one from each identifier's topic), ``t`` the stamps;
+    ``events`` the flight's events; ``identifier_counters`` wnn_id's final
+    ``identifier_counters`` event. Recordings made before those topics existed (no
     ``air_data``): Va = |body velocity| (no wind), the estimate ``RunData.wnn_y12`` under the
     name ``identifier``, every event.
     """
     t_ns = answered_stamps(run)
     if len(t_ns) == 0:
         raise BagError(f"{run.source}: no state stamp has a command answering it")
-    recorded = _step_series(run)
-    recorded.setdefault(STATE_MEASURED, run.state)  # recordings without state/measured
+    series = _step_series(run)
+    series.setdefault(STATE_MEASURED, run.state)  # recordings without state/measured
     signals = {"t": t_ns / NS_PER_S}
-    for signal in SIGNALS.values():
-        keys = ({signal.key(n): signal.topic_of(n) for n in IDENTIFIER_NAMES} if signal.per_identifier
-                else {signal.name: signal.topic})
-        for key, topic in keys.items():
-            if topic in recorded and key != "t":
-                rows = _rows_at(_columns(recorded[topic], signal.labels), t_ns)
-                signals[key] = rows.reshape(len(t_ns), *signal.shape)
+    for key, (topic, signal) in _record_topics(run.signals).items():
+        if topic in series and key != "t":
+            rows = _rows_at(_columns(series[topic], signal.record_labels), t_ns)
+            signals[key] = rows.reshape(len(t_ns), *signal.record_shape)
     if "Va" not in signals:
         signals["Va"] = np.linalg.norm(signals["x_true"][:, 3:6], axis=1)
     if not run.identifier_estimates:
         legacy = run.wnn_y12()
         if legacy is not None:
-            signals[SIGNALS["estimates"].key(identifier)] = _rows_at(legacy, t_ns)
+            signals[recorded(run.signals)["estimates"].key(identifier)] = _rows_at(legacy, t_ns)
     return FlightRecord.from_signals(signals, _flight_events(run), _identifier_counters(run))

@@ -22,20 +22,20 @@ import math
 from dataclasses import dataclass, field
 from functools import partial
 from operator import attrgetter
-from typing import Callable
+from typing import Callable, Mapping
 
 import numpy as np
 from tailsitter_awpid.command import make_command_source
 from tailsitter_sim import Simulator, trim_hover, trim_level
 from tailsitter_sim.frames import rotation_body_to_ned, state12_from_x13
 from tailsitter_sim.ros.topics import CONTROLLER_ORIGIN, IDENTIFIER_ORIGIN
+from tailsitter_sim.signals import RECORDED, Signal
 from tailsitter_wnn_id.factory import IdentifierBank
 from tailsitter_wnn_id.identifier import IdentifierOutput
 
 from ..command_source import load_command_source
 from .config import PhaseConfig
 from .metrics import FlightRecord
-from .signals import SIGNALS
 
 
 def initial_command(cfg: PhaseConfig, sim: Simulator) -> np.ndarray:
@@ -76,10 +76,17 @@ class Step:
     identifiers: dict[str, IdentifierOutput]
     output: object = None  # the command source's output (command, reference, gains, events)
     events: list[tuple[float, str]] = field(default_factory=list)  # (t, name)
+    values: dict[str, object] | None = None  # record key -> value, from hooks (:meth:`put`)
 
     @property
     def command(self) -> np.ndarray:
         return self.output.command
+
+    def put(self, key: str, value) -> None:
+        """A hook's value of the recorded signal ``key`` at this step (the Recorder stores it)."""
+        if self.values is None:
+            self.values = {}
+        self.values[key] = value
 
 
 PRODUCERS: dict[str, Callable[..., object]] = {
@@ -93,8 +100,11 @@ PRODUCERS: dict[str, Callable[..., object]] = {
     "wind_estimate": lambda s: getattr(s.output, "wind_ned", None),
     "estimates": lambda s, identifier: s.identifiers[identifier].y_hat,
 }
-"""Signal name -> its value in a step (None: not produced), ``(step)`` or, for a
-per-identifier signal, ``(step, identifier)``; one entry per flight.signals.SIGNALS."""
+"""Record name -> its value in a step (None: not produced), ``(step)`` or, for a
+per-identifier signal, ``(step, identifier)``: the flight's own producers of the recorded
+signals (tailsitter_sim.signals.RECORDED). A signal without an entry here is produced by a
+hook, which calls ``step.put(key, value)`` in its ``before_plant`` (or in an ``after_step``
+that runs before the :class:`Recorder`)."""
 
 
 class Hook:
@@ -181,30 +191,43 @@ class Flight:
         return step
 
 
-class Recorder(Hook):
-    """Stores every declared signal each step produced (flight.signals) into preallocated
-    (steps, *shape) arrays, and every event; :meth:`record` is the FlightRecord of the steps
-    flown so far.
+def _hook_value(step: Step, key: str) -> object:
+    """A recorded signal's value a hook produced at ``step`` (None: none)."""
+    values = step.values
+    return None if values is None else values.get(key)
 
-    The record keys and their producers are resolved once, at the first step (the flight's
-    identifiers are known by then); a signal whose producer gives None at a step (``reference``
-    without a controller) is not stored, and has no array until a step produces it.
+
+class Recorder(Hook):
+    """Stores every recorded signal each step produced (``signals``: by record name, the
+    table's RECORDED) into preallocated (steps, *shape) arrays, and every event; :meth:`record`
+    is the FlightRecord of the steps flown so far.
+
+    The record keys and their producers (:data:`PRODUCERS`, else a hook's :meth:`Step.put`) are
+    resolved once, at the first step (the flight's identifiers are known by then); a signal
+    whose producer gives None at a step (``reference`` without a controller) is not stored,
+    and has no array until a step produces it.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, signals: Mapping[str, Signal] = RECORDED) -> None:
+        self.signals = signals
         self._arrays: dict[str, np.ndarray] = {}
         self._events: list[tuple[float, str]] = []
         self._n = 0
         self._slots: list[list] = []  # [producer, array or None, key, shape] per record key
 
     def _resolve(self, step: Step) -> list[list]:
-        for name, signal in SIGNALS.items():
-            produce = PRODUCERS[name]
-            if signal.per_identifier:
-                self._slots.extend([partial(produce, identifier=identifier), None, signal.key(identifier),
-                                    signal.shape] for identifier in step.identifiers)
-            else:
-                self._slots.append([produce, None, name, signal.shape])
+        for name, signal in self.signals.items():
+            produce = PRODUCERS.get(name)
+            keys = ([(identifier, signal.key(identifier)) for identifier in step.identifiers]
+                    if signal.per_identifier else [(None, name)])
+            for identifier, key in keys:
+                if produce is None:
+                    slot_producer = partial(_hook_value, key=key)
+                elif identifier is None:
+                    slot_producer = produce
+                else:
+                    slot_producer = partial(produce, identifier=identifier)
+                self._slots.append([slot_producer, None, key, signal.record_shape])
         return self._slots
 
     def after_step(self, flight: Flight, step: Step) -> None:

@@ -22,10 +22,10 @@ import numpy as np
 from tailsitter_awpid.attitude import attitude_errors as quaternion_errors
 from tailsitter_awpid.mission import ABORT_EVENT, MODE_EVENT, SEGMENT_EVENT  # a mission's event prefixes
 from tailsitter_sim.frames import STATE_NAMES, rotation_body_to_ned, states12_from_x13
+from tailsitter_sim.signals import RECORDED
 from tailsitter_wnn_id.evaluation import PAPER_TABLE7, rms_after_warmup  # the one copy of Table 7
 
 from .config import CriteriaConfig, MinimumCriterion
-from .signals import SIGNALS
 
 
 CONTACT_ALTITUDE_M = 1e-3
@@ -37,11 +37,12 @@ a take-off's first steps in a gust (a mission's) are not the landing."""
 
 
 class FlightRecord:
-    """Per-step arrays of one run, by signal name (flight.signals.SIGNALS): sample k = state k
-    and the command answering it; ``events`` (t, name); ``identifier_counters`` per identifier.
+    """Per-step arrays of one run, by record key (tailsitter_sim.signals.RECORDED): sample k =
+    state k and the command answering it; ``events`` (t, name); ``identifier_counters`` per
+    identifier.
 
-    A declared signal is an attribute (``rec.x_true``, (N, 13)); one the run did not produce
-    (``reference`` and ``gains`` without a controller) is None. ``estimates`` maps each
+    A recorded signal is an attribute (``rec.x_true``, (N, 13)); a declared one the run did not
+    produce (``reference`` and ``gains`` without a controller) is None. ``estimates`` maps each
     identifier to its (N, 12) y_hat. Built from keyword arrays (``FlightRecord(t=..., x_true=...,
     estimates={"wnn": ...})``) or from a signals mapping (:meth:`from_signals`).
     """
@@ -49,12 +50,12 @@ class FlightRecord:
     def __init__(self, events=None, identifier_counters=None, estimates=None, **arrays) -> None:
         self.signals: dict[str, np.ndarray] = {}
         for name, values in arrays.items():
-            if name not in SIGNALS or SIGNALS[name].per_identifier:
-                raise TypeError(f"FlightRecord: {name!r} is not a declared signal ({', '.join(SIGNALS)})")
+            if name not in RECORDED or RECORDED[name].per_identifier:
+                raise TypeError(f"FlightRecord: {name!r} is not a recorded signal ({', '.join(RECORDED)})")
             if values is not None:
                 self.signals[name] = values
         for identifier, values in (estimates or {}).items():
-            self.signals[SIGNALS["estimates"].key(identifier)] = values
+            self.signals[RECORDED["estimates"].key(identifier)] = values
         self.events: list[tuple[float, str]] = list(events or [])
         self.identifier_counters: dict[str, dict[str, int]] = dict(identifier_counters or {})
 
@@ -65,13 +66,16 @@ class FlightRecord:
         return rec
 
     def __getattr__(self, name: str):
-        if name in SIGNALS and not SIGNALS[name].per_identifier:
-            return self.__dict__["signals"].get(name)
+        signals = self.__dict__["signals"]
+        if name in signals:  # also a signal of a table other than the shipped one
+            return signals[name]
+        if name in RECORDED and not RECORDED[name].per_identifier:
+            return None
         raise AttributeError(name)
 
     @property
     def estimates(self) -> dict[str, np.ndarray]:
-        prefix = SIGNALS["estimates"].key("")
+        prefix = RECORDED["estimates"].key("")
         return {key[len(prefix):]: v for key, v in self.signals.items() if key.startswith(prefix)}
 
     @property

@@ -21,9 +21,6 @@ from tailsitter_sim.ros.io import GraphNode, cdr_stamp_ns, run, steady_clock
 
 from .bag import DEFAULT_CHUNK_SIZE, BagWriter
 
-# Types whose CDR payload starts with a builtin_interfaces/Time (a Header, or Clock itself).
-STAMPED_TYPES = {"rosgraph_msgs/msg/Clock", "nav_msgs/msg/Odometry", "sensor_msgs/msg/Imu",
-                 "sensor_msgs/msg/JointState", "geometry_msgs/msg/Vector3Stamped"}
 DRAIN_IDLE_S = 0.3
 
 
@@ -50,7 +47,7 @@ class Recorder(GraphNode):
 
     def _callback(self, row: topics.Topic):
         name = row.name
-        if row.type in STAMPED_TYPES:
+        if row.stamped:
             def on_stamped(cdr: bytes) -> None:
                 t_ns = cdr_stamp_ns(cdr)
                 if t_ns > self.latest_ns:

@@ -494,10 +494,11 @@ _ENCODERS: dict[str, Callable[[topics.Topic, object, int], bytes]] = {
 lay the value out (topics.Topic)."""
 
 
-def encode(topic_name: str, value, t_ns: int) -> bytes:
-    """``value`` as the serialized message of table topic ``topic_name``, stamped ``t_ns``
-    (where the type has a stamp): laid out by the row's ``axes`` and ``frame_id``."""
-    row = topics.topic(topic_name)
+def encode(topic: str | topics.Topic, value, t_ns: int) -> bytes:
+    """``value`` as the serialized message of ``topic`` (a table topic's name, or a row of
+    ``topics.rows``), stamped ``t_ns`` (where the type has a stamp): laid out by the row's
+    ``axes`` and ``frame_id``."""
+    row = topics.topic(topic) if isinstance(topic, str) else topic
     return _ENCODERS[row.type](row, value, t_ns)
 
 
