@@ -31,6 +31,7 @@ def test_the_topic_table_is_the_signals_publications():
 @pytest.mark.parametrize("bad, why", [
     ((Signal("x_true", "m", (), "again"),), "declared twice"),
     ((Signal("y", "m", (("y", ("a", "b")),), "a column", record="c"),), "record column"),
+    ((Signal("y", "m", (("i", ("a",)), ("j", ("b",)), ("k", ("c",))), "three axes"),), "at most two"),
     ((Signal("y", "m", (), "t's record name", record="t"),), "record name"),
     ((Signal("y", "1", (), "no {}", Publication("/tailsitter/y", _ARRAY, (SIM,), ()),
              per_identifier=True),), "per-identifier"),

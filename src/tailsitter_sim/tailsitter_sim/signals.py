@@ -24,7 +24,6 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from math import prod
 
 from .frames import GAIN_NAMES, INPUT_NAMES, STATE_NAMES, X13_NAMES
 
@@ -169,14 +168,17 @@ def _under(relative: str) -> str:
 
 
 def table(*signals: Signal) -> dict[str, Signal]:
-    """The signals by name, checked: unique names, record keys and topics; a per-identifier
-    signal's topic has its ``{}``; an unstamped type names a stamped partner of its node."""
+    """The signals by name, checked: unique names, record keys and topics; at most two axes; a
+    record column is a label; a per-identifier signal's topic has its ``{}``; an unstamped
+    array names a stamped partner of its node."""
     by_name: dict[str, Signal] = {}
     topics: dict[str, Publication] = {}
     records: set[str] = set()
     for s in signals:
         if s.name in by_name:
             raise ValueError(f"signal {s.name!r} is declared twice")
+        if len(s.axes) > 2:
+            raise ValueError(f"signal {s.name!r}: {len(s.axes)} axes; at most two (rows and columns)")
         by_name[s.name] = s
         if s.record:
             if s.record_name in records:
@@ -201,9 +203,6 @@ def table(*signals: Signal) -> dict[str, Signal]:
         if partner is None or partner.type not in STAMPED_TYPES or partner.publishers != p.publishers:
             raise ValueError(f"signal {s.name!r}: an unstamped {p.type} needs stamped_with = a "
                              f"stamped topic of {p.publishers} (got {p.stamped_with!r})")
-    for s in by_name.values():
-        if s.axes and prod(len(names) for _, names in s.axes) != len(s.labels):
-            raise ValueError(f"signal {s.name!r}: axes and labels disagree")
     return by_name
 
 
