@@ -148,10 +148,18 @@ def test_a_worker_that_dies_is_an_error_row(ray_cpus, tmp_path):
     assert "error" in verdicts and verdicts.count("error") == 1
 
 
-def test_cli_ctrl_c_keeps_the_finished_rows_and_resume_completes_the_same_table(ray_cpus, tmp_path):
-    """A 1-worker CLI campaign interrupted with SIGINT (as a terminal's Ctrl-C: the whole
-    process group) exits 130 leaving whole rows; --resume on 2 workers flies only the rest,
-    and the table equals the campaign flown in one go."""
+def _ctrl_c(proc: subprocess.Popen) -> None:
+    os.killpg(proc.pid, signal.SIGINT)  # a terminal's Ctrl-C: the whole process group
+
+
+def _sigterm(proc: subprocess.Popen) -> None:
+    proc.send_signal(signal.SIGTERM)  # `kill PID`, a process manager: the driver alone
+
+
+@pytest.mark.parametrize("interrupt", [_ctrl_c, _sigterm], ids=["ctrl-c", "sigterm"])
+def test_cli_interrupt_keeps_the_finished_rows_and_resume_completes_the_same_table(interrupt, ray_cpus, tmp_path):
+    """A 1-worker CLI campaign interrupted with Ctrl-C or SIGTERM exits 130 leaving whole rows;
+    --resume on 2 workers flies only the rest, and the table equals the campaign flown in one go."""
     path = campaign_file(tmp_path, "interrupted", phases=["cruise"], seeds={"start": 0, "count": 12},
                          sensor_noise=[True], overrides={"duration_s": 10.0})  # ~0.1 s a run: interruptible
     reference = tmp_path / "reference"
@@ -167,7 +175,7 @@ def test_cli_ctrl_c_keeps_the_finished_rows_and_resume_completes_the_same_table(
             if (out / RUNS_FILE).exists() and len((out / RUNS_FILE).read_bytes().splitlines()) > 4:
                 break
             time.sleep(0.02)
-        os.killpg(proc.pid, signal.SIGINT)
+        interrupt(proc)
         _, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:

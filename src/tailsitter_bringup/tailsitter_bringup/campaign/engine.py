@@ -26,6 +26,7 @@ import math
 import os
 import signal
 import socket
+import threading
 from collections import deque
 from contextlib import contextmanager
 from typing import Callable, Iterator
@@ -92,6 +93,10 @@ def ray_cluster(workers: int | None = None, address: str | None = None) -> Itera
     # sent to the whole process group, then reaches only this driver, which cancels the runs and
     # shuts Ray down in order. Here it is held while Ray starts and acts right after.
     signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    # ray.init takes SIGTERM over (a Python handler, then its core's C++ failure handler, which
+    # kills the driver without a word); the caller's handler (the CLI's: stop as Ctrl-C does) is
+    # put back once Ray is up.
+    on_sigterm = signal.getsignal(signal.SIGTERM)
     try:
         if address is None:
             ray.init(address="local", num_cpus=workers or os.cpu_count(), include_dashboard=False,
@@ -101,6 +106,8 @@ def ray_cluster(workers: int | None = None, address: str | None = None) -> Itera
     except (ConnectionError, ValueError, RuntimeError) as err:
         raise EngineError(f"cannot {'start a local Ray' if address is None else 'join Ray at ' + address}: {err}") from None
     finally:
+        if threading.current_thread() is threading.main_thread() and on_sigterm is not None:
+            signal.signal(signal.SIGTERM, on_sigterm)
         signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
     try:
         if loopback and ray.util.get_node_ip_address() != LOOPBACK:
