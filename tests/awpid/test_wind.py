@@ -145,3 +145,28 @@ def test_the_landing_waits_over_the_pad_until_the_wind_lets_it_stand_up():
     for k in range(1000):
         h = off.reference(DT * k, (0.5 if k else 0.0, 0.0, -2.0), (0.0, 0.0, 0.0), upright(0.0), 0.0, 0.0, calm).h
     assert h == pytest.approx(1.5, abs=5e-3)
+
+
+def test_a_wind_that_does_not_ease_holds_the_landing_only_for_max_wait_s():
+    from tailsitter_awpid.config import LandingGuidance, TouchdownHold
+
+    wind_cfg = HoverWind(lean_margin_rad=0.1, drift_scale_m=0.3, max_lean_rad=0.6)
+    gusty = WindEstimate((0.0, 0.0, 0.0), (-G * math.tan(0.25), 0.0))  # 0.25 rad: above 0.2, below 0.3
+
+    def heights(max_wait_s, after_wait_rad):
+        hold = TouchdownHold(altitude_m=1.5, max_wind_lean_rad=0.2, max_offset_m=0.3, steady_s=1.0,
+                             max_wait_s=max_wait_s, max_wind_lean_after_wait_rad=after_wait_rad)
+        cfg = LandingGuidance(kind="landing", descent_rate_mps=0.5, flare_altitude_m=3.0, touchdown_rate_mps=0.3,
+                              climb_accel_mps2=2.0, motor_cut_altitude_m=0.0, motor_cut_confirm_steps=5,
+                              upright_altitude_m=0.4, upright_max_tilt_rad=0.14, touchdown_hold=hold,
+                              outer=HoverOuterLoop(max_tilt_rad=0.6, wind=wind_cfg))
+        guidance = make_guidance(cfg, G, DT)
+        return [guidance.reference(DT * k, (0.0, 0.0, -2.0), (0.0, 0.0, 0.0), upright(0.0), 0.0, 0.0, gusty).h
+                for k in range(2000)]
+
+    forever = heights(None, None)
+    assert min(forever) == pytest.approx(1.5, abs=5e-3)  # 20 s in the wind: still waiting
+    widened = heights(5.0, 0.3)  # reaches 1.5 m at about 1.4 s, waits 5 s, steady 1 s more, then descends
+    assert widened[700] == pytest.approx(1.5, abs=5e-3) and widened[1999] < 0.5
+    assert min(heights(5.0, 0.22)) == pytest.approx(1.5, abs=5e-3)  # a gate the wind still exceeds
+    assert heights(5.0, None)[1999] < 0.5  # no gate after the wait: the offset alone

@@ -320,15 +320,23 @@ class TouchdownHold(StrictModel):
     been steady for ``steady_s``: the lean the estimated wind takes, atan(|a_w| / g), at most
     ``max_wind_lean_rad``, and the horizontal distance from the hold point at most
     ``max_offset_m``. Otherwise the climb-rate reference goes to 0 and the vehicle hovers
-    where it is (a go-around in place) until it is steady again. Once the stand-up for the
-    touchdown has begun (``upright_altitude_m``, ``upright_rate_rps``) the landing is committed.
+    where it is (a go-around in place) until it is steady again. After ``max_wait_s`` of such
+    waiting a wind that does not ease holds it less: the gate widens to
+    ``max_wind_lean_after_wait_rad`` (None: the offset alone). Once the stand-up for the touchdown has begun
+    (``upright_altitude_m``, ``upright_rate_rps``) the landing is committed.
     """
 
     altitude_m: float = Field(gt=0, description="m: below this reference altitude the descent waits while not steady")
     max_wind_lean_rad: float = Field(gt=0, lt=1.2, description="rad: steady while the estimated wind's lean is below this")
     max_offset_m: float = Field(gt=0, description="m: steady while the horizontal distance from the hold point is below this")
     steady_s: float = Field(ge=0, description="s the vehicle must have been steady before the descent goes on")
-    live_fields: ClassVar[frozenset[str]] = frozenset({"altitude_m", "max_wind_lean_rad", "max_offset_m", "steady_s"})
+    max_wait_s: float | None = Field(
+        None, gt=0, description="s of waiting below altitude_m after which the wind gate widens to "
+                                "max_wind_lean_after_wait_rad (None: wait for max_wind_lean_rad as long as it takes)")
+    max_wind_lean_after_wait_rad: float | None = Field(
+        None, gt=0, lt=1.2, description="rad: the wind gate after max_wait_s (None: no wind gate then, the offset alone)")
+    live_fields: ClassVar[frozenset[str]] = frozenset(
+        {"altitude_m", "max_wind_lean_rad", "max_offset_m", "steady_s", "max_wait_s", "max_wind_lean_after_wait_rad"})
 
 
 class LandingGuidance(StrictModel):

@@ -255,11 +255,20 @@ class LandingHover(HoverGuidance):
         self.on_ground_steps = 0  # consecutive steps at or below the motor-cut altitude
         self.standing_up = False  # latched once below the stand-up altitude
         self.steady_steps = 0  # consecutive steps steady over the pad (touchdown_hold)
+        self.wait_steps = 0  # steps held below touchdown_hold.altitude_m, waiting to be steady
 
     def _watch(self, p_err_ne: tuple[float, float], wind_lean: float) -> None:
         hold = self.cfg.touchdown_hold
-        steady = hold is not None and wind_lean <= hold.max_wind_lean_rad and math.hypot(*p_err_ne) <= hold.max_offset_m
+        if hold is None:
+            return
+        gate = hold.max_wind_lean_rad
+        if hold.max_wait_s is not None and self.wait_steps * self.dt >= hold.max_wait_s:
+            gate = math.inf if hold.max_wind_lean_after_wait_rad is None else hold.max_wind_lean_after_wait_rad
+        calm = wind_lean <= gate
+        steady = calm and math.hypot(*p_err_ne) <= hold.max_offset_m
         self.steady_steps = self.steady_steps + 1 if steady else 0
+        if not steady and not self.standing_up and self.profile.h <= hold.altitude_m:
+            self.wait_steps += 1
 
     def _climb_command(self, h_ref: float) -> float:
         cfg = self.cfg
