@@ -10,12 +10,13 @@ In normalised units, with the regressor shared by all 12 outputs
 
 Because phi is common to every output, one covariance P serves all of them and one update
 costs a few matrix-vector products. The sensitivity d y_hat / d u(k-1) is the block of Theta
-that multiplies u(k-1).
+that multiplies u(k-1). The arithmetic of one update is in the compiled ``rls_kernels``.
 """
 from __future__ import annotations
 
 import numpy as np
 
+from . import rls_kernels as kernels
 from .config import N_INPUTS, N_OUTPUTS, RLSConfig
 from .identifier import OnlineIdentifier
 
@@ -42,6 +43,9 @@ class RLSIdentifier(OnlineIdentifier):
         self._owner = np.concatenate([np.tile(np.arange(N_OUTPUTS), self._n_phi), np.full(self._n_phi**2, -1)])
         self._phi = np.zeros(self._n_phi)
         self._phi[-1] = 1.0
+        self._P_phi = np.empty(self._n_phi)  # work arrays of the kernels
+        self._y_hat_n = np.empty(N_OUTPUTS)
+        self._sensitivity_n = np.empty((N_OUTPUTS, N_INPUTS))
 
     def _bind_views(self) -> None:
         self.Theta = self.theta[: self._n_phi * N_OUTPUTS].reshape(self._n_phi, N_OUTPUTS)
@@ -52,26 +56,16 @@ class RLSIdentifier(OnlineIdentifier):
         self._phi[self._n_y : -1] = np.tile(u_n, self.config.input_lags)
 
     def _predict(self, u_n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        self._phi[self._n_y : self._n_y + N_INPUTS] = u_n  # u(k-1)
-        y_hat = self._phi @ self.Theta
-        sensitivity = self.Theta[self._n_y : self._n_y + N_INPUTS].T
-        return y_hat, sensitivity.copy()
+        """The returned arrays are the identifier's own, overwritten by the next call."""
+        kernels.predict(self._phi, self.Theta, u_n, self._n_y, self._y_hat_n, self._sensitivity_n)
+        return self._y_hat_n, self._sensitivity_n
 
     def _learn(self, error_n: np.ndarray) -> None:
-        lam = self.config.forgetting
-        P_phi = self.P @ self._phi
-        gain = P_phi / (lam + self._phi @ P_phi)
-        self.Theta += np.outer(gain, error_n)
-        self.P -= np.outer(gain, P_phi)
-        self.P /= lam
-        trace = np.trace(self.P)
-        if trace > self.config.max_trace:
-            self.P *= self.config.max_trace / trace
+        kernels.learn(self.P, self.Theta, self._phi, error_n, self.config.forgetting, self.config.max_trace,
+                      self._P_phi)
 
     def _advance(self, u_n: np.ndarray, y_n: np.ndarray, y_hat_n: np.ndarray) -> None:
-        self._phi[N_OUTPUTS : self._n_y] = self._phi[: self._n_y - N_OUTPUTS]  # shift y lags
-        self._phi[:N_OUTPUTS] = y_n
-        self._phi[self._n_y + N_INPUTS : -1] = self._phi[self._n_y : -1 - N_INPUTS]  # shift u lags
+        kernels.advance(self._phi, y_n, self._n_y, N_INPUTS)
 
     def _restart_recursion(self, outputs: np.ndarray) -> None:
         """The ARX regressor holds measured outputs only: nothing to restart."""
