@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from tailsitter_sim.frames import as_vector
 
+from . import identifier_kernels as kernels
 from .config import N_INPUTS, N_OUTPUTS, GuardConfig, ScalingConfig
 
 ANGLES = [9, 10, 11]  # phi theta psi in y12
@@ -38,9 +39,10 @@ def _wrap_in_place(angles: np.ndarray) -> None:
         angles[:] = wrap_to_pi(angles)
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class IdentifierOutput:
-    """One update's result, in physical units.
+    """One update's result, in physical units. A value: read it, do not change it (not frozen:
+    a frozen dataclass costs about 0.6 us per update to build).
 
     y_hat: (12,) estimate of y(k); error: (12,) y(k) - y_hat(k) (eq 24);
     sensitivity: (12, 4), entry [i, q] = d y_hat_i / d u_q (unit of state i per rad or per
@@ -80,6 +82,10 @@ class OnlineIdentifier(ABC):
         self._max_param_sq = guard.max_param**2
         self._max_error_sq = guard.max_error**2
         self.theta = np.empty(0)
+        # work arrays of the compiled steps (identifier_kernels), overwritten by every update
+        self._work_u_n, self._work_y_n = np.empty(N_INPUTS), np.empty(N_OUTPUTS)
+        self._work_error_n = np.empty(N_OUTPUTS)
+        self._work = np.empty(3)
         self.reset()
 
     def __setstate__(self, state: dict) -> None:
@@ -109,27 +115,30 @@ class OnlineIdentifier(ABC):
 
     def update(self, u_prev, y) -> IdentifierOutput:
         """One online step with u(k-1) (4,) and y(k) (12,); returns the a-priori estimate."""
-        u = self._screen(as_vector(u_prev, N_INPUTS, "u_prev"), "_last_u")
-        y = self._screen(as_vector(y, N_OUTPUTS, "y"), "_last_y")
-        if u is None or y is None:  # nothing finite seen yet: nothing can be learnt or estimated
-            zeros = np.zeros(N_OUTPUTS)
-            return IdentifierOutput(zeros, zeros.copy(), np.zeros((N_OUTPUTS, N_INPUTS)))
-        if self._u0 is None:
-            self._u0, self._y0, self._y_prev = u.copy(), y.copy(), y.copy()
-            self._dy0 = np.zeros(N_OUTPUTS)
-            self._start((u - self._u0) / self._u_scale, np.zeros(N_OUTPUTS))
-        turn = y[_ANGLES] - self._y_prev[_ANGLES]
-        if not turn @ turn < math.pi**2:  # continuous angles: a jump by ~2 pi continues the angle
-            y = y.copy()
-            y[_ANGLES] = self._y_prev[_ANGLES] + wrap_to_pi(turn)
+        u = as_vector(u_prev, N_INPUTS, "u_prev")
+        y = as_vector(y, N_OUTPUTS, "y")
+        if self._u0 is not None and kernels.regular_inputs(u, y, self._y_prev, self._work):
+            self._last_u, self._last_y = u, y  # the last finite inputs
+        else:
+            u, y = self._screen(u, "_last_u"), self._screen(y, "_last_y")
+            if u is None or y is None:  # nothing finite seen yet: nothing can be learnt or estimated
+                zeros = np.zeros(N_OUTPUTS)
+                return IdentifierOutput(zeros, zeros.copy(), np.zeros((N_OUTPUTS, N_INPUTS)))
+            if self._u0 is None:
+                self._u0, self._y0, self._y_prev = u.copy(), y.copy(), y.copy()
+                self._dy0 = np.zeros(N_OUTPUTS)
+                self._start((u - self._u0) / self._u_scale, np.zeros(N_OUTPUTS))
+            turn = y[_ANGLES] - self._y_prev[_ANGLES]
+            if not turn @ turn < math.pi**2:  # continuous angles: a jump by ~2 pi continues the angle
+                y = y.copy()
+                y[_ANGLES] = self._y_prev[_ANGLES] + wrap_to_pi(turn)
         if self.updates == 1:  # second sample: the operating point of the increments, y(1) - y(0)
             self._dy0 = np.where(self._increments, y - self._y_prev, 0.0)
         origin = np.where(self._increments, self._y_prev + self._dy0, self._y0) if self._any_increments else self._y0
-        u_n = (u - self._u0) / self._u_scale
-        y_n = (y - origin) / self._y_scale
+        u_n, y_n, error_n = self._work_u_n, self._work_y_n, self._work_error_n
+        kernels.normalise(u, y, self._u0, origin, self._u_scale, self._y_scale, u_n, y_n)
         y_hat_n, sens_n = self._predict(u_n)
-        error_n = y_n - y_hat_n
-        if not (y_hat_n @ y_hat_n <= self._max_output_sq and error_n @ error_n <= self._max_error_sq):
+        if not kernels.error_within(y_n, y_hat_n, error_n, self._max_output_sq, self._max_error_sq):
             # fast tests (NaN compares False): a runaway estimate, or one further from the
             # measurement than max_error plus the measurement's own step (a jump is no runaway)
             allowed = self._guard.max_error + np.abs(y - self._y_prev) / self._y_scale
@@ -141,18 +150,19 @@ class OnlineIdentifier(ABC):
         self._learn(error_n)
         self._advance(u_n, y_n, y_hat_n)
         self.updates += 1
-        if not self.theta @ self.theta <= self._max_param_sq:
+        if not kernels.norm_within(self.theta, self._max_param_sq):
             owners = self._owner[~(np.abs(self.theta) <= self._guard.max_param)]
             if owners.size:
                 self._trip(np.arange(N_OUTPUTS) if (owners < 0).any() else np.unique(owners))
         elif self.updates % self._guard.snapshot_interval == 0:
             self._good_theta[:] = self.theta
-        self._y_prev = y.copy()  # the caller may reuse its buffer
-        y_hat = origin + self._y_scale * y_hat_n
-        error = y - y_hat
-        _wrap_in_place(y_hat[_ANGLES])
-        _wrap_in_place(error[_ANGLES])
-        return IdentifierOutput(y_hat, error, sens_n * self._sensitivity_scale)
+        self._y_prev[:] = y  # the caller may reuse its buffer
+        y_hat, error, sensitivity, within = kernels.physical_output(
+            origin, self._y_scale, y_hat_n, y, sens_n, self._sensitivity_scale, self._work)
+        if not within:
+            _wrap_in_place(y_hat[_ANGLES])
+            _wrap_in_place(error[_ANGLES])
+        return IdentifierOutput(y_hat, error, sensitivity)
 
     def retune(self, config) -> None:
         """Take ``config`` (same model) from the next update on; only ``LIVE_FIELDS`` may

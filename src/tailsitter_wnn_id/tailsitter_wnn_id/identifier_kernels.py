@@ -1,0 +1,85 @@
+"""Compiled per-step arithmetic that every identifier shares (``identifier.py``), numba.
+
+The screening, scaling, guard tests and output of one update were about twenty numpy calls
+on arrays of 3 to 12 elements; the kernels below do the regular case of each (finite inputs,
+no angle turned by pi, estimate and parameters inside the guard's bounds) in one call and
+tell ``OnlineIdentifier.update`` when the rare, numpy-written branch is needed. No fastmath
+(IEEE-exact); every dot product of a fast test goes through ``np.dot`` (the BLAS routine
+numpy's ``@`` calls), so the tests decide exactly as the numpy expressions did.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+_jit = njit(cache=True, fastmath=False, error_model="numpy")
+
+_PI_SQUARED = math.pi**2
+_ANGLE0 = 9  # phi theta psi are y12[9:12]
+
+
+@_jit
+def _angles_within_pi(values, work):
+    """sum of the squared angles values[9:12] < pi^2 (so every |angle| < pi); ``work`` (3,)."""
+    for i in range(3):
+        work[i] = values[_ANGLE0 + i]
+    return np.dot(work, work) < _PI_SQUARED
+
+
+@_jit
+def regular_inputs(u, y, y_prev, work):
+    """True when u (4,) and y (12,) are finite and no angle of y turned by pi or more since
+    y_prev (so y needs no unwrapping); ``work`` (3,) is a work array."""
+    for i in range(u.shape[0]):
+        if not np.isfinite(u[i]):
+            return False
+    for i in range(y.shape[0]):
+        if not np.isfinite(y[i]):
+            return False
+    for i in range(3):
+        work[i] = y[_ANGLE0 + i] - y_prev[_ANGLE0 + i]
+    return np.dot(work, work) < _PI_SQUARED
+
+
+@_jit
+def normalise(u, y, u0, origin, u_scale, y_scale, u_n, y_n):
+    """u_n = (u - u0) / u_scale and y_n = (y - origin) / y_scale, into the given arrays."""
+    for i in range(u.shape[0]):
+        u_n[i] = (u[i] - u0[i]) / u_scale[i]
+    for i in range(y.shape[0]):
+        y_n[i] = (y[i] - origin[i]) / y_scale[i]
+
+
+@_jit
+def error_within(y_n, y_hat_n, error_n, max_output_sq, max_error_sq):
+    """error_n = y_n - y_hat_n (into error_n); True when |y_hat_n|^2 <= max_output_sq and
+    |error_n|^2 <= max_error_sq (False also for NaN)."""
+    for i in range(y_n.shape[0]):
+        error_n[i] = y_n[i] - y_hat_n[i]
+    return np.dot(y_hat_n, y_hat_n) <= max_output_sq and np.dot(error_n, error_n) <= max_error_sq
+
+
+@_jit
+def norm_within(theta, max_sq):
+    """theta @ theta <= max_sq (False for NaN)."""
+    return np.dot(theta, theta) <= max_sq
+
+
+@_jit
+def physical_output(origin, y_scale, y_hat_n, y, sensitivity_n, sensitivity_scale, work):
+    """(y_hat, error, sensitivity, angles_within_pi): y_hat = origin + y_scale y_hat_n,
+    error = y - y_hat, sensitivity = sensitivity_n * sensitivity_scale (new arrays), and whether
+    the angles of y_hat and of error are all within (-pi, pi) already (no wrapping needed)."""
+    n, q = sensitivity_n.shape
+    y_hat = np.empty(n)
+    error = np.empty(n)
+    sensitivity = np.empty((n, q))
+    for i in range(n):
+        y_hat[i] = origin[i] + y_scale[i] * y_hat_n[i]
+        error[i] = y[i] - y_hat[i]
+        for j in range(q):
+            sensitivity[i, j] = sensitivity_n[i, j] * sensitivity_scale[i, j]
+    within = _angles_within_pi(y_hat, work) and _angles_within_pi(error, work)
+    return y_hat, error, sensitivity, within
