@@ -45,6 +45,7 @@ class WNNIdentifier(OnlineIdentifier):
         self._retuned()
         self._owner = np.repeat(np.arange(N_OUTPUTS), self._row_rates.size)
         self._time_lags = -config.dt_s * np.arange(1, M + 1)  # t(k-m) - t(k), m = 1..M
+        self._no_time_lags = np.empty(0)  # the regressor argument's (kernels.advance)
         increments = np.isin(STATE_NAMES, config.increment_outputs)
         super().__init__(config.scaling, config.guard, increments, config.increment_scale)
 
@@ -140,14 +141,10 @@ class WNNIdentifier(OnlineIdentifier):
     def _advance(self, u_n: np.ndarray, y_n: np.ndarray, y_hat_n: np.ndarray) -> None:
         cfg = self.config
         self._k += 1
-        if cfg.wavelet_argument == "time":
-            np.add(self._time_lags, self._k * cfg.dt_s, out=self._source[0])
-        else:
-            self._source[:, 1:] = self._source[:, :-1]
-            self._source[:, 0] = y_n
-        self._fed_back[:, 1:] = self._fed_back[:, :-1]
-        self._fed_back[:, 0] = cfg.persistent_signal * (y_hat_n if cfg.feedback == "estimate" else y_n)
-        self._last_y_n[:] = y_n
+        time_lags = self._time_lags if cfg.wavelet_argument == "time" else self._no_time_lags
+        kernels.advance(self._source, self._fed_back, self._last_y_n, y_n,
+                        y_hat_n if cfg.feedback == "estimate" else y_n, cfg.persistent_signal, time_lags,
+                        self._k * cfg.dt_s)
 
     def _restart_recursion(self, outputs: np.ndarray) -> None:
         self._fed_back[outputs] = self.config.persistent_signal * self._last_y_n[outputs, None]

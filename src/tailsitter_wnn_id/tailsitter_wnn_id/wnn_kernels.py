@@ -116,3 +116,24 @@ def lms_step(T, G, rates, error, factor, normalized, epsilon, stability_limit, m
             T[i, r] += step
         for l in range(L):
             T[i, L + l] = max(T[i, L + l], a_min)
+
+
+@_jit
+def advance(source, fed_back, last_y_n, y_n, fed_back_output, persistent_signal, time_lags, t):
+    """Shift the histories by one step, in place: the time argument s(k-m) = t + time_lags
+    (``time_lags`` empty: the regressor argument, s shifted with the newest y_n), the fed-back
+    v r(k-j) shifted with v * ``fed_back_output``; last_y_n = y_n."""
+    P, M = source.shape[0], source.shape[1]
+    if time_lags.shape[0] > 0:
+        for m in range(M):
+            source[0, m] = time_lags[m] + t
+    else:
+        for i in range(P):
+            for m in range(M - 1, 0, -1):
+                source[i, m] = source[i, m - 1]
+            source[i, 0] = y_n[i]
+    for i in range(fed_back.shape[0]):
+        for j in range(fed_back.shape[1] - 1, 0, -1):
+            fed_back[i, j] = fed_back[i, j - 1]
+        fed_back[i, 0] = persistent_signal * fed_back_output[i]
+        last_y_n[i] = y_n[i]
