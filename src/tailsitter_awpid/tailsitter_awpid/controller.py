@@ -177,13 +177,14 @@ class Controller:
         if getattr(air_data, "shape", None) != (3,):
             raise ValueError(f"air_data must be an array [Va alpha beta] of shape (3,), got {air_data!r}")
         pn, pe, pd, u, v, w, e0, e1, e2, e3, p, q, r = x13.tolist()
-        Va = self.airspeed.update(float(air_data[0]), math.sqrt(u * u + v * v + w * w))
-        alpha = float(air_data[1])
+        air = air_data.tolist()  # [Va alpha beta] as floats
+        Va_measured, alpha = air[0], air[1]
+        Va = self.airspeed.update(Va_measured, math.sqrt(u * u + v * v + w * w))
         n = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3)
         e = (e0 / n, e1 / n, e2 / n, e3 / n)
         p_ned = (pn, pe, pd)
         v_ned = rotate(e, (u, v, w))
-        wind = self.wind.update(v_ned, e, (float(air_data[0]), alpha, float(air_data[2])))
+        wind = self.wind.update(v_ned, e, air)
         ref = self.guidance.reference(t, p_ned, v_ned, e, Va, alpha, wind)
         v_ref = rotate_inverse(e, ref.v_ned)
         att = attitude_error(e, ref.e)

@@ -39,10 +39,12 @@ from .attitude import Quat, Vec3, rotate
 from .config import WindEstimator as WindEstimatorConfig
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class WindEstimate:
     """One step's estimate: ``wind_ned`` (m/s, NED, the direction the air moves to) and
-    ``accel_ne`` (m/s^2, north, east: the horizontal aerodynamic acceleration on the vehicle)."""
+    ``accel_ne`` (m/s^2, north, east: the horizontal aerodynamic acceleration on the vehicle).
+    A value: read it, do not change it (not frozen: a frozen dataclass costs about 0.5 us a
+    step to build)."""
 
     wind_ned: Vec3
     accel_ne: tuple[float, float]
@@ -53,19 +55,20 @@ class AirDataWind:
 
     def __init__(self, cfg: WindEstimatorConfig, gravity: float, dt: float) -> None:
         self.gain = dt / (cfg.filter_s + dt)
-        self.wind: list[float] | None = None
+        self.wind: Vec3 | None = None
 
     def update(self, v_ned: Vec3, e: Quat, air_data: tuple[float, float, float]) -> WindEstimate:
         """Measured NED velocity (m/s), attitude (body -> NED) and [Va alpha beta] (m/s, rad)."""
         Va, alpha, beta = air_data
         ca, cb = math.cos(alpha), math.cos(beta)
-        air_ned = rotate(e, (Va * ca * cb, Va * math.sin(beta), Va * math.sin(alpha) * cb))
-        raw = [v - a for v, a in zip(v_ned, air_ned)]
+        an, ae, ad = rotate(e, (Va * ca * cb, Va * math.sin(beta), Va * math.sin(alpha) * cb))
+        raw = (v_ned[0] - an, v_ned[1] - ae, v_ned[2] - ad)
         if self.wind is None:
             self.wind = raw
         else:
-            self.wind = [w + self.gain * (r - w) for w, r in zip(self.wind, raw)]
-        return WindEstimate(tuple(self.wind), (0.0, 0.0))
+            gain, (wn, we, wd) = self.gain, self.wind
+            self.wind = (wn + gain * (raw[0] - wn), we + gain * (raw[1] - we), wd + gain * (raw[2] - wd))
+        return WindEstimate(self.wind, (0.0, 0.0))
 
 
 class HoverForceWind:
