@@ -157,9 +157,9 @@ class OnlineIdentifier(ABC):
         elif self.updates % self._guard.snapshot_interval == 0:
             self._good_theta[:] = self.theta
         self._y_prev[:] = y  # the caller may reuse its buffer
-        y_hat, error, sensitivity, within = kernels.physical_output(
-            origin, self._y_scale, y_hat_n, y, sens_n, self._sensitivity_scale, self._work)
-        if not within:
+        y_hat, error, sensitivity = np.empty(N_OUTPUTS), np.empty(N_OUTPUTS), np.empty((N_OUTPUTS, N_INPUTS))
+        if not kernels.physical_output(origin, self._y_scale, y_hat_n, y, sens_n, self._sensitivity_scale,
+                                       y_hat, error, sensitivity, self._work):
             _wrap_in_place(y_hat[_ANGLES])
             _wrap_in_place(error[_ANGLES])
         return IdentifierOutput(y_hat, error, sensitivity)

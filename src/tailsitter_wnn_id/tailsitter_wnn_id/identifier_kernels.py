@@ -68,18 +68,17 @@ def norm_within(theta, max_sq):
 
 
 @_jit
-def physical_output(origin, y_scale, y_hat_n, y, sensitivity_n, sensitivity_scale, work):
-    """(y_hat, error, sensitivity, angles_within_pi): y_hat = origin + y_scale y_hat_n,
-    error = y - y_hat, sensitivity = sensitivity_n * sensitivity_scale (new arrays), and whether
-    the angles of y_hat and of error are all within (-pi, pi) already (no wrapping needed)."""
+def physical_output(origin, y_scale, y_hat_n, y, sensitivity_n, sensitivity_scale, y_hat, error, sensitivity,
+                    work):
+    """y_hat = origin + y_scale y_hat_n, error = y - y_hat and sensitivity = sensitivity_n *
+    sensitivity_scale, into the given arrays (the caller's new ones: they are the update's
+    result; filled here, not made here, because numba's boxing of a new array costs more than
+    numpy's making it); True when the angles of y_hat and of error are all within (-pi, pi)
+    already (no wrapping needed)."""
     n, q = sensitivity_n.shape
-    y_hat = np.empty(n)
-    error = np.empty(n)
-    sensitivity = np.empty((n, q))
     for i in range(n):
         y_hat[i] = origin[i] + y_scale[i] * y_hat_n[i]
         error[i] = y[i] - y_hat[i]
         for j in range(q):
             sensitivity[i, j] = sensitivity_n[i, j] * sensitivity_scale[i, j]
-    within = _angles_within_pi(y_hat, work) and _angles_within_pi(error, work)
-    return y_hat, error, sensitivity, within
+    return _angles_within_pi(y_hat, work) and _angles_within_pi(error, work)
