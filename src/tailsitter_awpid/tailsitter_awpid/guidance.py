@@ -141,12 +141,18 @@ class HoverGuidance:
         """New values between two steps: a new ``outer.heading_rad`` becomes the heading
         reference at once; the vertical profile goes on from where it is, with the new rates."""
         if cfg.outer.heading_rad != self.cfg.outer.heading_rad:
-            self.heading = cfg.outer.heading_rad
-            self.upright = upright(self.heading)
+            self._steer(cfg.outer.heading_rad)
         if self.profile is not None:
             self.profile.accel = cfg.climb_accel_mps2
         self.cfg = cfg
         self.position_gains = cfg.outer.position_gains(self.gravity)
+
+    def _steer(self, heading: float) -> None:
+        """Take the heading reference ``heading`` (rad) and its upright attitude (recomputed
+        only when the heading moves: six trigonometric calls a step otherwise)."""
+        if heading != self.heading:
+            self.heading = heading
+            self.upright = upright(heading)
 
     def _climb_command(self, h_ref: float) -> float:
         """Climb-rate command (m/s, up positive) at the reference altitude ``h_ref`` (m)."""
@@ -206,14 +212,13 @@ class HoverGuidance:
         tilt = self._lean_limit(h, self._wind_lean_limit(a_w), wind_lean)
         demand = hover_demand(self.position_gains, self.gravity, p_err, v_err, tilt, feedforward)
         if outer.heading_rate_rps > 0.0:
-            self.heading = steer_heading(self.heading, demand, outer.heading_steer_accel_mps2,
-                                         outer.heading_rate_rps, self.dt)
+            self._steer(steer_heading(self.heading, demand, outer.heading_steer_accel_mps2,
+                                      outer.heading_rate_rps, self.dt))
         elif outer.wind is not None and outer.wind.weathervane != "off":
             # the belly along the wind's acceleration, or (span) across it
             line = a_w if outer.wind.weathervane == "belly" else (-a_w[1], a_w[0])
-            self.heading = steer_heading(self.heading, line, outer.wind.weathervane_min_accel_mps2,
-                                         outer.wind.weathervane_rate_rps, self.dt)
-        self.upright = upright(self.heading)
+            self._steer(steer_heading(self.heading, line, outer.wind.weathervane_min_accel_mps2,
+                                      outer.wind.weathervane_rate_rps, self.dt))
         e_ref = hover_attitude(self.gravity, self.upright, demand)
         return Reference((hold_n, hold_e, -h_ref), (0.0, 0.0, -climb), e_ref, abs(climb), h_ref,
                          self.motor_cut)
