@@ -86,6 +86,7 @@ class OnlineIdentifier(ABC):
         self._work_u_n, self._work_y_n = np.empty(N_INPUTS), np.empty(N_OUTPUTS)
         self._work_error_n = np.empty(N_OUTPUTS)
         self._work = np.empty(3)
+        self._rejected = np.zeros(N_OUTPUTS, bool)  # the outputs the guard rejects
         self.reset()
 
     def __setstate__(self, state: dict) -> None:
@@ -138,15 +139,14 @@ class OnlineIdentifier(ABC):
         u_n, y_n, error_n = self._work_u_n, self._work_y_n, self._work_error_n
         kernels.normalise(u, y, self._u0, origin, self._u_scale, self._y_scale, u_n, y_n)
         y_hat_n, sens_n = self._predict(u_n)
-        if not kernels.error_within(y_n, y_hat_n, error_n, self._max_output_sq, self._max_error_sq):
-            # fast tests (NaN compares False): a runaway estimate, or one further from the
-            # measurement than max_error plus the measurement's own step (a jump is no runaway)
-            allowed = self._guard.max_error + np.abs(y - self._y_prev) / self._y_scale
-            bad = np.flatnonzero(~((np.abs(y_hat_n) <= self._guard.max_output) & (np.abs(error_n) <= allowed)))
-            if bad.size:
-                self._trip(bad)
-                y_hat_n, sens_n = self._predict(u_n)
-                error_n = y_n - y_hat_n
+        guard = self._guard
+        if kernels.rejected_outputs(y_n, y_hat_n, error_n, y, self._y_prev, self._y_scale, guard.max_output,
+                                    guard.max_error, self._max_output_sq, self._max_error_sq, self._rejected):
+            # a runaway estimate, or one further from the measurement than max_error plus the
+            # measurement's own step (a jump is no runaway)
+            self._trip(np.flatnonzero(self._rejected))
+            y_hat_n, sens_n = self._predict(u_n)
+            error_n = y_n - y_hat_n
         self._learn(error_n)
         self._advance(u_n, y_n, y_hat_n)
         self.updates += 1

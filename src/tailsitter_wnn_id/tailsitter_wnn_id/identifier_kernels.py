@@ -53,12 +53,24 @@ def normalise(u, y, u0, origin, u_scale, y_scale, u_n, y_n):
 
 
 @_jit
-def error_within(y_n, y_hat_n, error_n, max_output_sq, max_error_sq):
-    """error_n = y_n - y_hat_n (into error_n); True when |y_hat_n|^2 <= max_output_sq and
-    |error_n|^2 <= max_error_sq (False also for NaN)."""
+def rejected_outputs(y_n, y_hat_n, error_n, y, y_prev, y_scale, max_output, max_error, max_output_sq, max_error_sq,
+                     rejected):
+    """error_n = y_n - y_hat_n (into error_n), and the number of outputs i the guard rejects,
+    marked in ``rejected`` (12,) bool: a runaway estimate (|y_hat_n_i| > max_output) or one
+    further from the measurement than max_error plus the measurement's own step since y_prev
+    (|error_n_i| > max_error + |y_i - y_prev_i| / y_scale_i: a jump is no runaway); NaN is
+    rejected. First the fast test (|y_hat_n|^2 <= max_output_sq and |error_n|^2 <=
+    max_error_sq: nothing rejected, ``rejected`` left as it was)."""
     for i in range(y_n.shape[0]):
         error_n[i] = y_n[i] - y_hat_n[i]
-    return np.dot(y_hat_n, y_hat_n) <= max_output_sq and np.dot(error_n, error_n) <= max_error_sq
+    if np.dot(y_hat_n, y_hat_n) <= max_output_sq and np.dot(error_n, error_n) <= max_error_sq:
+        return 0
+    count = 0
+    for i in range(y_n.shape[0]):
+        allowed = max_error + abs(y[i] - y_prev[i]) / y_scale[i]
+        rejected[i] = not (abs(y_hat_n[i]) <= max_output and abs(error_n[i]) <= allowed)
+        count += rejected[i]
+    return count
 
 
 @_jit
