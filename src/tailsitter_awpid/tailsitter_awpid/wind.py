@@ -80,25 +80,25 @@ class HoverForceWind:
         self.l1, self.l2 = 2.0 * w0, w0 * w0
         self.k = cfg.hover_drag_per_mass_per_m
         self.gravity, self.dt = gravity, dt
-        self.v_hat: list[float] | None = None
+        self.v_hat: Vec3 | None = None
         self.thrust = gravity  # m/s^2, specific thrust along body x
-        self.accel = [0.0, 0.0]
+        self.accel = (0.0, 0.0)
 
     def update(self, v_ned: Vec3, e: Quat, air_data: tuple[float, float, float]) -> WindEstimate:
         """Measured NED velocity (m/s) and attitude (body -> NED); the air data is not used."""
-        b = rotate(e, (1.0, 0.0, 0.0))
-        bd = min(b[2], -0.5)  # body x down component, kept below -0.5 (beyond 60 deg of tilt the model is void)
+        bn, be, bd = rotate(e, (1.0, 0.0, 0.0))
+        bd = min(bd, -0.5)  # body x down component, kept below -0.5 (beyond 60 deg of tilt the model is void)
         if self.v_hat is None:
-            self.v_hat = list(v_ned)
+            self.v_hat = tuple(v_ned)
             self.thrust = self.gravity / -bd
-        innovation = [v - vh for v, vh in zip(v_ned, self.v_hat)]
-        dt = self.dt
-        for i in range(2):
-            self.v_hat[i] += dt * (self.thrust * b[i] + self.accel[i] + self.l1 * innovation[i])
-            self.accel[i] += dt * self.l2 * innovation[i]
-        self.v_hat[2] += dt * (self.gravity + self.thrust * bd + self.l1 * innovation[2])
-        self.thrust += dt * self.l2 * innovation[2] / bd  # sinking faster than predicted: less thrust
-        an, ae = self.accel
+        (hn, he, hd), (an, ae), f = self.v_hat, self.accel, self.thrust
+        i_n, i_e, i_d = v_ned[0] - hn, v_ned[1] - he, v_ned[2] - hd  # innovations
+        dt, l1, l2 = self.dt, self.l1, self.l2
+        self.v_hat = (hn + dt * (f * bn + an + l1 * i_n), he + dt * (f * be + ae + l1 * i_e),
+                      hd + dt * (self.gravity + f * bd + l1 * i_d))
+        an, ae = an + dt * l2 * i_n, ae + dt * l2 * i_e
+        self.accel = (an, ae)
+        self.thrust = f + dt * l2 * i_d / bd  # sinking faster than predicted: less thrust
         a = math.hypot(an, ae)
         speed = math.sqrt(a / self.k)
         scale = speed / a if a > 0.0 else 0.0
