@@ -2,11 +2,13 @@
 
 ``python -m tailsitter_bringup.bench --inprocess [--phase cruise] [--repeats 3]`` flies the
 phase in process (plant, driving identifier, controller: runner.run_inprocess) ``repeats``
-times and prints the best run, with the median cost of each component alone; the last line
-prints ``inprocess: N steps/s``. With ``--graph``, or with no flag, it then runs the ROS graph
-(tailsitter_bringup.graph.graph_bench): the bare lockstep ring, the phase flown by the three flight
-nodes alone, and a full lockstep run with the recorder, ending with ``bare ring: N steps/s``,
-``full graph: N steps/s``, ``ratio: R``. Timings depend on the machine's load: quote them with it.
+times and prints the best run, with the median cost of each component alone; the line
+``inprocess CPU: N steps per CPU second`` (the flying thread's CPU time, which the machine's
+load changes far less than the wall rate) and, last, ``inprocess: N steps/s`` (wall clock).
+With ``--graph``, or with no flag, it then runs the ROS graph
+(tailsitter_bringup.graph.graph_bench): the bare lockstep ring, the phase flown by the three
+flight nodes alone, and a full lockstep run with the recorder, ending with ``bare ring: N
+steps/s``, ``full graph: N steps/s``, ``ratio: R``. Timings depend on the machine's load: quote them with it.
 """
 from __future__ import annotations
 
@@ -48,16 +50,21 @@ def component_costs(phase: str, calls: int = 2000) -> dict[str, float]:
     return costs
 
 
-def inprocess_rate(phase: str, repeats: int) -> tuple[int, float]:
-    """(steps, best steps/s) of ``repeats`` in-process runs of the phase, seed 0."""
+def inprocess_rate(phase: str, repeats: int) -> tuple[int, float, float]:
+    """(steps, best steps/s, best steps per CPU second) of ``repeats`` in-process runs of the
+    phase, seed 0. The CPU rate counts the flying thread's CPU time (``time.thread_time``):
+    what a step costs on one core, which a loaded machine changes far less than the wall rate."""
     cfg = load_phase(phase)
-    best = 0.0
+    best, best_cpu = 0.0, 0.0
     steps = 0
     for _ in range(repeats):
+        start = time.thread_time()
         metrics = run_inprocess(cfg, seed=0).metrics
+        cpu_s = time.thread_time() - start
         steps = metrics["steps"]
         best = max(best, steps / metrics["wall_time_s"])
-    return steps, best
+        best_cpu = max(best_cpu, steps / cpu_s)
+    return steps, best, best_cpu
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -69,8 +76,9 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     for label, us in component_costs(args.phase).items():
         print(f"  {label:22s} {us:8.1f} us (median, alone)")
-    steps, rate = inprocess_rate(args.phase, args.repeats)
+    steps, rate, cpu_rate = inprocess_rate(args.phase, args.repeats)
     print(f"{args.phase}: {steps} steps, best of {args.repeats} in-process runs")
+    print(f"inprocess CPU: {cpu_rate:.0f} steps per CPU second (the flying thread's)")
     print(f"inprocess: {rate:.0f} steps/s")
     if args.graph or not args.inprocess:  # ends with bare ring / full graph / ratio lines
         from .graph.graph_bench import print_comparison
