@@ -75,23 +75,25 @@ class MitRule:
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
-def _lyapunov_update(channels, rates, scale2, dead_zone, leakage, anchor, last, gains, gain_min, gain_max,
-                     e, unsaturated):
-    """LyapunovLaw on the rows ``channels`` of ``gains``; per-law arrays are (len(channels), ...)."""
+def _lyapunov_update(channels, parameters, state, gains, gain_min, gain_max, e, unsaturated):
+    """LyapunovLaw on the rows ``channels`` of ``gains``. Per law channel i: ``parameters[i]`` =
+    [rate kp, rate ki, rate kd, error_scale^2, dead_zone, leakage], ``state[i]`` = [anchor (3),
+    last (3)] (the gains g_0, and those this law left at its last step)."""
     for i in range(channels.shape[0]):
         j = channels[i]
+        scale2, dead_zone, leakage = parameters[i, 3], parameters[i, 4], parameters[i, 5]
         for c in range(3):
-            if gains[j, c] != last[i, c]:  # set from outside since the last step: the new anchor
-                anchor[i, c] = gains[j, c]
+            if gains[j, c] != state[i, 3 + c]:  # set from outside since the last step: the new anchor
+                state[i, c] = gains[j, c]
         if unsaturated[j] and np.isfinite(e[j]):
-            excess = max(abs(e[j]) - dead_zone[i], 0.0)
-            psi = excess * excess / (scale2[i] + excess * excess)  # normalised error energy, [0, 1)
-            direction = 1.0 if anchor[i, 0] > 0.0 else (-1.0 if anchor[i, 0] < 0.0 else 0.0)
+            excess = max(abs(e[j]) - dead_zone, 0.0)
+            psi = excess * excess / (scale2 + excess * excess)  # normalised error energy, [0, 1)
+            direction = 1.0 if state[i, 0] > 0.0 else (-1.0 if state[i, 0] < 0.0 else 0.0)
             for c in range(3):
-                g = gains[j, c] + direction * rates[i, c] * psi - leakage[i] * (gains[j, c] - anchor[i, c])
+                g = gains[j, c] + direction * parameters[i, c] * psi - leakage * (gains[j, c] - state[i, c])
                 gains[j, c] = min(max(g, gain_min[j, c]), gain_max[j, c])
         for c in range(3):
-            last[i, c] = gains[j, c]
+            state[i, 3 + c] = gains[j, c]
 
 
 class LyapunovLaw:
@@ -118,12 +120,19 @@ class LyapunovLaw:
     def __init__(self, channels: Sequence[int], rates, error_scale, dead_zone, leakage) -> None:
         self.channels = np.array(channels, dtype=np.int64)
         n = len(self.channels)
-        self.rates = np.array(rates, dtype=float).reshape(n, 3)
-        self.scale2 = np.square(np.array(error_scale, dtype=float).reshape(n))
-        self.dead_zone = np.array(dead_zone, dtype=float).reshape(n)
-        self.leakage = np.array(leakage, dtype=float).reshape(n)
-        self.anchor = np.full((n, 3), np.nan)  # g_0; set from the gains at the first step
-        self.last = np.full((n, 3), np.nan)  # the gains this law left at its last step
+        # one array of parameters and one of state, so one compiled call takes few arguments
+        self.parameters = np.empty((n, 6))  # [rate kp, rate ki, rate kd, error_scale^2, dead_zone, leakage]
+        self._set(rates, error_scale, dead_zone, leakage)
+        # [anchor g_0 (3), the gains this law left at its last step (3)]; the anchor is set
+        # from the gains at the first step
+        self.state = np.full((n, 6), np.nan)
+
+    def _set(self, rates, error_scale, dead_zone, leakage) -> None:
+        n = len(self.channels)
+        self.parameters[:, :3] = np.array(rates, dtype=float).reshape(n, 3)
+        self.parameters[:, 3] = np.square(np.array(error_scale, dtype=float).reshape(n))
+        self.parameters[:, 4] = np.array(dead_zone, dtype=float).reshape(n)
+        self.parameters[:, 5] = np.array(leakage, dtype=float).reshape(n)
 
     @classmethod
     def from_config(cls, channels: Sequence[int], configs: Sequence[LyapunovAdaptation],
@@ -136,36 +145,34 @@ class LyapunovLaw:
                 [c.dead_zone for c in configs], [c.leakage for c in configs])
 
     def reconfigure(self, configs: Sequence[LyapunovAdaptation], sensitivity_clip: float) -> None:
-        rates, error_scale, dead_zone, leakage = self._parameters(configs)
-        self.rates[:] = rates
-        self.scale2[:] = np.square(error_scale)
-        self.dead_zone[:] = dead_zone
-        self.leakage[:] = leakage
+        self._set(*self._parameters(configs))
 
     def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated) -> None:
-        _lyapunov_update(self.channels, self.rates, self.scale2, self.dead_zone, self.leakage, self.anchor,
-                         self.last, gains, gain_min, gain_max, e, unsaturated)
+        _lyapunov_update(self.channels, self.parameters, self.state, gains, gain_min, gain_max, e, unsaturated)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
-def _certainty_equivalence_update(channels, b0, smoothing, dead_zone, ratio_min, ratio_max, rate, warmup,
-                                  step, b_hat, ratio, anchor, last, gains, gain_min, gain_max, e, s, unsaturated):
-    """CertaintyEquivalenceLaw on the rows ``channels`` of ``gains``; per-law arrays are (len(channels), ...)."""
+def _certainty_equivalence_update(channels, parameters, state, step, gains, gain_min, gain_max, e, s, unsaturated):
+    """CertaintyEquivalenceLaw on the rows ``channels`` of ``gains``. Per law channel i:
+    ``parameters[i]`` = CertaintyEquivalenceLaw.FIELDS' values, ``state[i]`` = [b_hat, ratio,
+    anchor (3), last (3)] (the gains g_0, and those this law left at its last step)."""
     for i in range(channels.shape[0]):
         j = channels[i]
+        b0, smoothing, dead_zone, warmup = parameters[i, 0], parameters[i, 1], parameters[i, 2], parameters[i, 3]
+        ratio_min, ratio_max, rate = parameters[i, 4], parameters[i, 5], parameters[i, 6]
         for c in range(3):
-            if gains[j, c] != last[i, c]:  # set from outside since the last step: the new tuned gain
-                anchor[i, c] = gains[j, c]
-        sign = 1.0 if b0[i] > 0.0 else -1.0
-        if (step[0] >= warmup[i] and unsaturated[j] and np.isfinite(s[j]) and np.isfinite(e[j])
-                and abs(e[j]) > dead_zone[i]):
-            b_hat[i] += smoothing[i] * (s[j] - b_hat[i])  # low-pass of the identified b
-        magnitude = min(max(sign * b_hat[i], abs(b0[i]) / ratio_max[i]), abs(b0[i]) / ratio_min[i])
-        b_hat[i] = sign * magnitude  # projection onto the plant's sign and the ratio bounds
-        ratio[i] += min(max(abs(b0[i]) / magnitude - ratio[i], -rate[i]), rate[i])
+            if gains[j, c] != state[i, 5 + c]:  # set from outside since the last step: the new tuned gain
+                state[i, 2 + c] = gains[j, c]
+        sign = 1.0 if b0 > 0.0 else -1.0
+        if (step[0] >= warmup and unsaturated[j] and np.isfinite(s[j]) and np.isfinite(e[j])
+                and abs(e[j]) > dead_zone):
+            state[i, 0] += smoothing * (s[j] - state[i, 0])  # low-pass of the identified b
+        magnitude = min(max(sign * state[i, 0], abs(b0) / ratio_max), abs(b0) / ratio_min)
+        state[i, 0] = sign * magnitude  # projection onto the plant's sign and the ratio bounds
+        state[i, 1] += min(max(abs(b0) / magnitude - state[i, 1], -rate), rate)
         for c in range(3):
-            gains[j, c] = min(max(ratio[i] * anchor[i, c], gain_min[j, c]), gain_max[j, c])
-            last[i, c] = gains[j, c]
+            gains[j, c] = min(max(state[i, 1] * state[i, 2 + c], gain_min[j, c]), gain_max[j, c])
+            state[i, 5 + c] = gains[j, c]
     step[0] += 1
 
 
@@ -199,18 +206,17 @@ class CertaintyEquivalenceLaw:
                  ratio_min, ratio_max, rate) -> None:
         self.channels = np.array(channels, dtype=np.int64)
         n = len(self.channels)
-        self.b0 = np.array(nominal_sensitivity, dtype=float).reshape(n)
-        self.smoothing = np.array(smoothing, dtype=float).reshape(n)
-        self.dead_zone = np.array(dead_zone, dtype=float).reshape(n)
-        self.warmup = np.array(warmup_samples, dtype=np.int64).reshape(n)
-        self.ratio_min = np.array(ratio_min, dtype=float).reshape(n)
-        self.ratio_max = np.array(ratio_max, dtype=float).reshape(n)
-        self.rate = np.array(rate, dtype=float).reshape(n)
-        self.b_hat = self.b0.copy()  # the estimate starts at the nominal vehicle's
-        self.ratio = np.ones(n)  # r = b_0 / b_hat, the gains' scale
-        self.anchor = np.full((n, 3), np.nan)  # g_0; set from the gains at the first step
-        self.last = np.full((n, 3), np.nan)  # the gains this law left at its last step
+        # one array of parameters and one of state, so one compiled call takes few arguments
+        self.parameters = np.empty((n, len(self.FIELDS)))  # columns: FIELDS
+        self._set((nominal_sensitivity, smoothing, dead_zone, warmup_samples, ratio_min, ratio_max, rate))
+        self.state = np.full((n, 8), np.nan)  # [b_hat, ratio r = b_0 / b_hat, anchor g_0 (3), last gains (3)]
+        self.state[:, 0] = self.parameters[:, 0]  # the estimate starts at the nominal vehicle's
+        self.state[:, 1] = 1.0  # the gains' scale; the anchor is set from the gains at the first step
         self.step = np.zeros(1, dtype=np.int64)  # steps since the start
+
+    def _set(self, values) -> None:
+        for column, value in enumerate(values):  # warmup_samples too: integers are exact as floats
+            self.parameters[:, column] = np.array(value, dtype=float).reshape(len(self.channels))
 
     @classmethod
     def from_config(cls, channels: Sequence[int], configs: Sequence[CertaintyEquivalenceAdaptation],
@@ -222,18 +228,14 @@ class CertaintyEquivalenceLaw:
         return tuple([getattr(c, name) for c in configs] for name in CertaintyEquivalenceLaw.FIELDS)
 
     FIELDS = ("nominal_sensitivity", "smoothing", "dead_zone", "warmup_samples", "ratio_min", "ratio_max", "rate")
-    """The config fields, in the constructor's order."""
+    """The config fields, in the constructor's order and as the columns of ``parameters``."""
 
     def reconfigure(self, configs: Sequence[CertaintyEquivalenceAdaptation], sensitivity_clip: float) -> None:
-        values = self._parameters(configs)
-        for array, new in zip((self.b0, self.smoothing, self.dead_zone, self.warmup, self.ratio_min,
-                               self.ratio_max, self.rate), values):
-            array[:] = new
+        self._set(self._parameters(configs))
 
     def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated) -> None:
-        _certainty_equivalence_update(self.channels, self.b0, self.smoothing, self.dead_zone, self.ratio_min,
-                                      self.ratio_max, self.rate, self.warmup, self.step, self.b_hat, self.ratio,
-                                      self.anchor, self.last, gains, gain_min, gain_max, e, s, unsaturated)
+        _certainty_equivalence_update(self.channels, self.parameters, self.state, self.step, gains, gain_min,
+                                      gain_max, e, s, unsaturated)
 
 
 class FrozenGains:
