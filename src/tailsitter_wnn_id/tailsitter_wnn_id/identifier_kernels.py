@@ -1,9 +1,10 @@
 """Compiled per-step arithmetic that every identifier shares (``identifier.py``), numba.
 
 The screening, scaling, guard tests and output of one update were about twenty numpy calls
-on arrays of 3 to 12 elements; the kernels below do the regular case of each (finite inputs,
-no angle turned by pi, estimate and parameters inside the guard's bounds) in one call and
-tell ``OnlineIdentifier.update`` when the rare, numpy-written branch is needed. No fastmath
+on arrays of 3 to 12 elements; the kernels below do each in one call: the regular case
+(finite inputs, no angle turned by pi, parameters inside the guard's bound, angles needing
+no wrapping) and the guard's per-output test, and they tell ``OnlineIdentifier.update``
+when a rare, numpy-written branch is needed (screening, unwrapping, a trip, wrapping). No fastmath
 (IEEE-exact); every dot product of a fast test goes through ``np.dot`` (the BLAS routine
 numpy's ``@`` calls), so the tests decide exactly as the numpy expressions did.
 """
@@ -17,7 +18,7 @@ from numba import njit
 _jit = njit(cache=True, fastmath=False, error_model="numpy")
 
 _PI_SQUARED = math.pi**2
-_ANGLE0 = 9  # phi theta psi are y12[9:12]
+_ANGLE0 = 9  # phi theta psi are y12[9:12] (identifier.ANGLES)
 
 
 @_jit
