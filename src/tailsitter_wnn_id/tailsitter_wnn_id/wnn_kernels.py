@@ -1,7 +1,7 @@
 """Compiled kernels of the wavelet network (eqs 19-21, 20, 25-31), numba, like the plant's.
 
 An update of the 12-output network is a few hundred flops; as numpy calls on tiny arrays it
-costs ~45 calls of per-call overhead, so the three steps below are scalar loops compiled
+costs ~45 calls of per-call overhead, so its steps below (and the history shift) are scalar loops compiled
 with numba (``cache=True``, no fastmath: IEEE-exact, reproducible). ``T`` and ``G`` are the
 (12, 3L + 4M + N) parameter and gradient rows [w | a | b | c (4 x M) | d] of ``wnn.py``;
 ``basis`` (12, 3, L, M) holds, per output and tap, [h, -h' tau, -h'] for the gradients.
