@@ -39,10 +39,12 @@ from .attitude import Quat, Vec3, rotate
 from .config import WindEstimator as WindEstimatorConfig
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class WindEstimate:
     """One step's estimate: ``wind_ned`` (m/s, NED, the direction the air moves to) and
-    ``accel_ne`` (m/s^2, north, east: the horizontal aerodynamic acceleration on the vehicle)."""
+    ``accel_ne`` (m/s^2, north, east: the horizontal aerodynamic acceleration on the vehicle).
+    A value: read it, do not change it (not frozen: a frozen dataclass costs about 0.5 us a
+    step to build)."""
 
     wind_ned: Vec3
     accel_ne: tuple[float, float]
@@ -53,19 +55,20 @@ class AirDataWind:
 
     def __init__(self, cfg: WindEstimatorConfig, gravity: float, dt: float) -> None:
         self.gain = dt / (cfg.filter_s + dt)
-        self.wind: list[float] | None = None
+        self.wind: Vec3 | None = None
 
     def update(self, v_ned: Vec3, e: Quat, air_data: tuple[float, float, float]) -> WindEstimate:
         """Measured NED velocity (m/s), attitude (body -> NED) and [Va alpha beta] (m/s, rad)."""
         Va, alpha, beta = air_data
         ca, cb = math.cos(alpha), math.cos(beta)
-        air_ned = rotate(e, (Va * ca * cb, Va * math.sin(beta), Va * math.sin(alpha) * cb))
-        raw = [v - a for v, a in zip(v_ned, air_ned)]
+        an, ae, ad = rotate(e, (Va * ca * cb, Va * math.sin(beta), Va * math.sin(alpha) * cb))
+        raw = (v_ned[0] - an, v_ned[1] - ae, v_ned[2] - ad)
         if self.wind is None:
             self.wind = raw
         else:
-            self.wind = [w + self.gain * (r - w) for w, r in zip(self.wind, raw)]
-        return WindEstimate(tuple(self.wind), (0.0, 0.0))
+            gain, (wn, we, wd) = self.gain, self.wind
+            self.wind = (wn + gain * (raw[0] - wn), we + gain * (raw[1] - we), wd + gain * (raw[2] - wd))
+        return WindEstimate(self.wind, (0.0, 0.0))
 
 
 class HoverForceWind:
@@ -77,25 +80,25 @@ class HoverForceWind:
         self.l1, self.l2 = 2.0 * w0, w0 * w0
         self.k = cfg.hover_drag_per_mass_per_m
         self.gravity, self.dt = gravity, dt
-        self.v_hat: list[float] | None = None
+        self.v_hat: Vec3 | None = None
         self.thrust = gravity  # m/s^2, specific thrust along body x
-        self.accel = [0.0, 0.0]
+        self.accel = (0.0, 0.0)
 
     def update(self, v_ned: Vec3, e: Quat, air_data: tuple[float, float, float]) -> WindEstimate:
         """Measured NED velocity (m/s) and attitude (body -> NED); the air data is not used."""
-        b = rotate(e, (1.0, 0.0, 0.0))
-        bd = min(b[2], -0.5)  # body x down component, kept below -0.5 (beyond 60 deg of tilt the model is void)
+        bn, be, bd = rotate(e, (1.0, 0.0, 0.0))
+        bd = min(bd, -0.5)  # body x down component, kept below -0.5 (beyond 60 deg of tilt the model is void)
         if self.v_hat is None:
-            self.v_hat = list(v_ned)
+            self.v_hat = tuple(v_ned)
             self.thrust = self.gravity / -bd
-        innovation = [v - vh for v, vh in zip(v_ned, self.v_hat)]
-        dt = self.dt
-        for i in range(2):
-            self.v_hat[i] += dt * (self.thrust * b[i] + self.accel[i] + self.l1 * innovation[i])
-            self.accel[i] += dt * self.l2 * innovation[i]
-        self.v_hat[2] += dt * (self.gravity + self.thrust * bd + self.l1 * innovation[2])
-        self.thrust += dt * self.l2 * innovation[2] / bd  # sinking faster than predicted: less thrust
-        an, ae = self.accel
+        (hn, he, hd), (an, ae), f = self.v_hat, self.accel, self.thrust
+        i_n, i_e, i_d = v_ned[0] - hn, v_ned[1] - he, v_ned[2] - hd  # innovations
+        dt, l1, l2 = self.dt, self.l1, self.l2
+        self.v_hat = (hn + dt * (f * bn + an + l1 * i_n), he + dt * (f * be + ae + l1 * i_e),
+                      hd + dt * (self.gravity + f * bd + l1 * i_d))
+        an, ae = an + dt * l2 * i_n, ae + dt * l2 * i_e
+        self.accel = (an, ae)
+        self.thrust = f + dt * l2 * i_d / bd  # sinking faster than predicted: less thrust
         a = math.hypot(an, ae)
         speed = math.sqrt(a / self.k)
         scale = speed / a if a > 0.0 else 0.0

@@ -1,7 +1,7 @@
 """Compiled kernels of the wavelet network (eqs 19-21, 20, 25-31), numba, like the plant's.
 
 An update of the 12-output network is a few hundred flops; as numpy calls on tiny arrays it
-costs ~45 calls of per-call overhead, so the three steps below are scalar loops compiled
+costs ~45 calls of per-call overhead, so its steps below (and the history shift) are scalar loops compiled
 with numba (``cache=True``, no fastmath: IEEE-exact, reproducible). ``T`` and ``G`` are the
 (12, 3L + 4M + N) parameter and gradient rows [w | a | b | c (4 x M) | d] of ``wnn.py``;
 ``basis`` (12, 3, L, M) holds, per output and tap, [h, -h' tau, -h'] for the gradients.
@@ -116,3 +116,24 @@ def lms_step(T, G, rates, error, factor, normalized, epsilon, stability_limit, m
             T[i, r] += step
         for l in range(L):
             T[i, L + l] = max(T[i, L + l], a_min)
+
+
+@_jit
+def advance(source, fed_back, last_y_n, y_n, fed_back_output, persistent_signal, time_lags, t):
+    """Shift the histories by one step, in place: the time argument s(k-m) = t + time_lags
+    (``time_lags`` empty: the regressor argument, s shifted with the newest y_n), the fed-back
+    v r(k-j) shifted with v * ``fed_back_output``; last_y_n = y_n."""
+    P, M = source.shape[0], source.shape[1]
+    if time_lags.shape[0] > 0:
+        for m in range(M):
+            source[0, m] = time_lags[m] + t
+    else:
+        for i in range(P):
+            for m in range(M - 1, 0, -1):
+                source[i, m] = source[i, m - 1]
+            source[i, 0] = y_n[i]
+    for i in range(fed_back.shape[0]):
+        for j in range(fed_back.shape[1] - 1, 0, -1):
+            fed_back[i, j] = fed_back[i, j - 1]
+        fed_back[i, 0] = persistent_signal * fed_back_output[i]
+        last_y_n[i] = y_n[i]
