@@ -17,12 +17,15 @@ in-process runner's timer, which covers building the flight from its resolved co
 computing its metrics, making its row, Ray's dispatch or writing the row. Overhead is the
 campaign's wall time against the runs' own wall times shared over the workers:
 wall / (sum / workers) - 1. Where it goes: the first row's delay past its own flight (the
-worker's start and that run's metrics), and the rest per run. It also prints the first run of
-each worker against the median run (the numba kernels load from their cache files once per
-worker) and the workers' numba cache hits and compilations, checks that both worker counts
-wrote the same rows, and prints the CPU time the driver and Ray's own processes used against
-the workers' (less sensitive to other load than the wall times, and what two cores must also
-find room for). Timings depend on the machine's load: quote them with it.
+worker's start and that run's metrics), and the rest per run; when the worker processes
+started, from the first chunk (Ray starts one per CPU while ``ray.init`` connects the driver,
+so they start before it). It also prints the first run of each worker against the median run
+(the numba kernels load from their cache files once per worker, inside that run's own wall
+time) and the workers' numba cache hits and compilations, checks that both worker counts wrote
+the same rows, and prints the CPU time the driver and Ray's own processes used against the
+workers', in total and per process (less sensitive to other load than the wall times, and
+what two cores must also find room for). Timings depend on the machine's load: quote them
+with it.
 """
 from __future__ import annotations
 
@@ -67,14 +70,26 @@ def numba_cache_report() -> tuple[int, int, int]:
     return os.getpid(), hits, misses
 
 
-def cpu_seconds() -> dict[int, tuple[str, float]]:
-    """pid -> (name, user + system CPU s) of this process and every process it started."""
+def process_name(proc: psutil.Process) -> str:
+    """A short name: ``ray::...`` for Ray's workers and agents, the script for Ray's Python
+    servers (``log_monitor.py``, ``monitor.py``, ``dashboard.py``), else the executable's."""
+    name = proc.name()
+    if name == "python" or name.startswith("python3"):
+        scripts = [arg for arg in proc.cmdline()[1:] if arg.endswith(".py")]
+        name = os.path.basename(scripts[0]) if scripts else name
+    return name
+
+
+def processes() -> dict[int, tuple[str, float, float]]:
+    """pid -> (name, user + system CPU s, start time s since the epoch) of this process
+    ("driver") and every process it started."""
     out = {}
     me = psutil.Process()
     for proc in [me, *me.children(recursive=True)]:
         try:
             times = proc.cpu_times()
-            out[proc.pid] = ("driver" if proc.pid == me.pid else proc.name(), times.user + times.system)
+            out[proc.pid] = ("driver" if proc.pid == me.pid else process_name(proc), times.user + times.system,
+                             proc.create_time())
         except psutil.NoSuchProcess:
             pass
     return out
@@ -90,21 +105,27 @@ def fly_once(campaign_file: Path, out: Path, workers: int) -> dict:
         p = plan(campaign_file, out, resume=False)
         write_inputs(p)
         written: list[tuple[float, float]] = []  # (s since begin, the run's own wall time s) per row
-        before, begin = cpu_seconds(), time.perf_counter()
+        before, begin, begin_epoch = processes(), time.perf_counter(), time.time()
         fly(p, cpus, progress=False,
             observe=lambda row: written.append((time.perf_counter() - begin, float(row["wall_time_s"]))))
-        wall, after = time.perf_counter() - begin, cpu_seconds()
+        wall, after = time.perf_counter() - begin, processes()
         report = ray.remote(numba_cache_report).options(num_cpus=1)
         by_pid = {pid: (hits, misses) for pid, hits, misses in ray.get([report.remote() for _ in range(4 * cpus)])}
     rows = read_rows(out / RUNS_FILE, p.columns)
-    used = {pid: (name, t - before.get(pid, (name, 0.0))[1]) for pid, (name, t) in after.items()}
-    worker_cpu = sum(t for name, t in used.values() if name.startswith("ray::"))
+    used = {pid: (name, t - before.get(pid, (name, 0.0, 0.0))[1]) for pid, (name, t, _) in after.items()}
+    flew = set(by_pid)  # the workers (numba_cache_report ran in each of them)
+    by_name: dict[str, float] = {}  # the driver and Ray's own processes (servers and agents)
+    for pid, (name, t) in used.items():
+        if pid not in flew:
+            by_name[name] = by_name.get(name, 0.0) + t
+    worker_cpu = sum(t for pid, (_, t) in used.items() if pid in flew)
     walls = sorted(float(row["wall_time_s"]) for row in rows)
     return {"workers": workers, "ray_start_s": ray_start, "wall_s": wall, "runs": len(rows),
             "first_row_s": written[0][0], "first_row_own_s": written[0][1],
             "sum_run_wall_s": sum(walls), "slowest": walls[-workers:], "median_run_s": statistics.median(walls),
             "numba": by_pid, "rows": rows, "worker_cpu_s": worker_cpu,
-            "other_cpu_s": sum(t for name, t in used.values() if not name.startswith("ray::"))}
+            "other_cpu_s": sum(by_name.values()), "cpu_by_name": by_name,
+            "worker_started_s": sorted(start - begin_epoch for pid, (_, _, start) in after.items() if pid in flew)}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -134,7 +155,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{w} worker(s), where the overhead goes: the first row was written {r['first_row_s']:.2f} s after the "
               f"first chunk was handed out, {start:.2f} s past its own flight (the worker's start, importing the "
               f"flight code, and that run's metrics: {100 * start / (r['sum_run_wall_s'] / w):.1f} points); "
-              f"after it {per_run * 1e3:.1f} ms a run besides the flight (metrics, row, dispatch, tail)")
+              f"after it {per_run * 1e3:.1f} ms a run besides the flight (metrics, row, dispatch, tail); the "
+              f"worker processes started {', '.join(f'{s:+.2f}' for s in r['worker_started_s'])} s from the first "
+              f"chunk; CPU during the campaign: "
+              + ", ".join(f"{name} {t:.2f} s" for name, t in sorted(r["cpu_by_name"].items(), key=lambda x: -x[1])
+                          if t >= 0.005))
     print(f"rows identical with 1 and 2 workers: {'yes' if same else 'NO'}")
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print(f"campaign 1 worker: {rate[1]:.1f} runs/s")

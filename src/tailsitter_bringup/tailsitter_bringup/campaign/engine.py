@@ -43,7 +43,7 @@ OBJECT_STORE_BYTES = 256 * 2**20
 """Local Ray's shared-memory object store: configs and rows are small."""
 QUEUED_PER_CPU = 2
 """Chunks in flight per CPU: a worker that finishes one finds its next already queued."""
-CHUNKS_PER_CPU = 4
+CHUNKS_PER_CPU = 2
 """Guided chunking: a chunk takes 1 / (CHUNKS_PER_CPU x CPUs) of the runs not yet handed out."""
 MAX_CHUNK_RUNS = 32
 """Runs per chunk at most (a long campaign's first chunks)."""
