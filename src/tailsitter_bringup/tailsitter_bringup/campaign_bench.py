@@ -45,9 +45,6 @@ from .campaign.engine import ray_cluster
 from .campaign.table import RUNS_FILE, read_rows, specification_rows
 
 RUNS = 200
-JIT_MODULES = ("tailsitter_sim.dynamics", "tailsitter_sim.stepping", "tailsitter_sim.frames",
-               "tailsitter_awpid.pid", "tailsitter_awpid.attitude", "tailsitter_wnn_id.wnn_kernels")
-"""Modules whose numba-compiled functions (cache=True) the flights call."""
 
 
 def bench_campaign(duration_s: float) -> dict:
@@ -56,17 +53,12 @@ def bench_campaign(duration_s: float) -> dict:
 
 
 def numba_cache_report() -> tuple[int, int, int]:
-    """(pid, functions loaded from the cache, functions compiled) in this worker process."""
-    import importlib
-
-    hits = misses = 0
-    for name in JIT_MODULES:
-        module = importlib.import_module(name)
-        for value in vars(module).values():
-            stats = getattr(value, "stats", None)
-            if stats is not None and hasattr(stats, "cache_hits"):
-                hits += bool(stats.cache_hits)
-                misses += bool(stats.cache_misses)
+    """(pid, functions loaded from the cache, functions compiled) in this worker process: every
+    numba-compiled function (cache=True) of the project's modules the flights imported."""
+    kernels = {id(value): value for name, module in list(sys.modules.items()) if name.startswith("tailsitter_")
+               for value in vars(module).values() if hasattr(getattr(value, "stats", None), "cache_hits")}
+    hits = sum(bool(kernel.stats.cache_hits) for kernel in kernels.values())
+    misses = sum(bool(kernel.stats.cache_misses) for kernel in kernels.values())
     return os.getpid(), hits, misses
 
 
