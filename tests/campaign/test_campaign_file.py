@@ -1,4 +1,4 @@
-"""Campaign files and run sets, without Ray: validation, resolution, run ids, freeze_adaptation."""
+"""Campaign files and run sets, without Ray: validation, resolution, run ids, freeze_adaptation, gain_scale."""
 from __future__ import annotations
 
 import socket
@@ -40,6 +40,11 @@ def write(tmp_path: Path, **keys) -> Path:
     ({"variants": {"bad name": {}}}, "variants: name 'bad name' must match"),
     ({"phases": ["identification"], "variants": {"f": {"freeze_adaptation": True}}},
      "variants.f (phase identification): freeze_adaptation: the identification phase has no controller"),
+    ({"variants": {"d": {"gain_scale": {"kp": 0.1}}}},
+     "variants.d (phase cruise): gain_scale: channels.delta_a: Value error, gains.kp = 0.11000000000000001 lies outside"),
+    ({"variants": {"d": {"gain_scale": {"kp": 0.0}}}}, "variants.d.gain_scale.kp: Input should be greater than 0"),
+    ({"variants": {"a": {}}, "recovery": {"tuned": "a", "detuned": "a", "adapted": "b"}},
+     "recovery.adapted: 'b' is not a variant (a)"),
 ])
 def test_bad_campaign_file_exits_2_naming_the_key_before_any_run(tmp_path, capsys, keys, named):
     out = tmp_path / "out"
@@ -66,7 +71,7 @@ def test_workers_and_address_exclude_each_other(tmp_path):
 
 
 def test_shipped_campaigns_validate_and_resolve():
-    assert {"smoke", "robustness"} <= set(shipped_campaigns())
+    assert {"smoke", "robustness", "adaptation", "adaptation_detuned"} <= set(shipped_campaigns())
     from tailsitter_bringup.campaign.schema import campaign_path
 
     robustness = resolve(load_campaign(campaign_path("robustness")))
@@ -120,6 +125,21 @@ def test_freeze_adaptation_freezes_every_controller_gain_and_keeps_the_identifie
         assert any(c.adaptation.law != "none" for c in adaptive.controller.channels.ordered())  # some keep theirs (docs/control.md)
         assert frozen.identifiers == adaptive.identifiers  # the identifiers still learn
         assert frozen.model_dump(exclude={"controller"}) == adaptive.model_dump(exclude={"controller"})
+
+
+def test_gain_scale_scales_every_starting_gain_and_keeps_bounds_and_laws(tmp_path):
+    rs = resolve(load_campaign(write(tmp_path, phases=["takeoff", "cruise", "landing"], variants={
+        "tuned": {}, "detuned": {"gain_scale": {"kp": 0.5, "ki": 0.5}},
+        "detuned_frozen": {"gain_scale": {"kp": 0.5, "ki": 0.5}, "freeze_adaptation": True}})))
+    for phase in ("takeoff", "cruise", "landing"):
+        cfgs = {r.variant: rs.configs[r.config] for r in rs.runs if r.phase == phase}
+        for tuned, detuned, frozen in zip(*(cfgs[v].controller.channels.ordered()
+                                            for v in ("tuned", "detuned", "detuned_frozen"))):
+            assert detuned.gains.kp == 0.5 * tuned.gains.kp and detuned.gains.ki == 0.5 * tuned.gains.ki
+            assert detuned.gains.kd == tuned.gains.kd
+            assert (detuned.gain_min, detuned.gain_max, detuned.adaptation) == (tuned.gain_min, tuned.gain_max,
+                                                                                 tuned.adaptation)
+            assert frozen.gains == detuned.gains and frozen.adaptation.law == "none"
 
 
 def test_perturbation_set_becomes_sim_perturbation_faults_and_the_sims_own_keys():

@@ -10,6 +10,7 @@ import pytest
 from tailsitter_bringup.campaign.runset import RunSpec
 from tailsitter_bringup.campaign.schema import Campaign
 from tailsitter_bringup.campaign.summary import (bootstrap_interval, load_runs, main_rms_table, miss_table,
+                                                  recovery_table,
                                                   paired_tables, success_table, summary_markdown, wilson)
 from tailsitter_bringup.campaign.table import (RunsTable, TableMismatch, columns, error_row, read_rows,
                                                 result_row)
@@ -124,6 +125,24 @@ def test_main_tracking_rms_is_the_paired_ratio_of_the_tilt_norm_over_pairs_that_
     assert main["pairs"] == 9 and main["variables"] == "theta+psi"  # seed 9's b failed: left out
     assert main["median_ratio"] == pytest.approx(0.6) and main["ci_high"] == pytest.approx(0.6)
     assert main["reference_median"] == pytest.approx(0.05 * 5)  # sqrt(0.03^2 + 0.04^2) * (1 + 4)
+
+
+def test_recovery_is_the_share_of_the_detuned_gap_won_back_paired_by_seed():
+    rows = []
+    for seed in range(12):  # tilt norm: tuned 0.05 (1 + s/10), detuned 0.09 (...), adapted 0.06 (...)
+        for variant, norm in (("tuned", 0.05), ("detuned", 0.09), ("adapted", 0.06)):
+            scale = norm / 0.05 * (1 + seed / 10)
+            rows.append({"seed": seed, "variant": variant, "phase": "takeoff",
+                         "verdict": "error" if (variant, seed) == ("adapted", 11) else "failed" if seed == 0 else "success",
+                         "tracking_rms.theta": 0.03 * scale, "tracking_rms.psi": 0.04 * scale, "tracking_rms.phi": 1.0})
+    table = recovery_table(_frame(rows), {"tuned": "tuned", "detuned": "detuned", "adapted": "adapted"})
+    main = table[table["variable"] == "main"].iloc[0]
+    assert main["seeds"] == 11  # seed 11's adapted run is an error row: left out; failed runs count
+    assert main["recovery"] == pytest.approx(0.75)  # (0.09 - 0.06) / (0.09 - 0.05), every seed alike
+    assert main["ci_low"] == pytest.approx(0.75) and main["ci_high"] == pytest.approx(0.75)
+    assert main["successes"] == "10 / 10 / 10"
+    assert table[table["variable"] == "theta"].iloc[0]["recovery"] == pytest.approx(0.75)
+    assert set(table["variable"]) == {"main", "theta", "psi"}  # the hover's main variables only
 
 
 def test_summary_of_a_written_table(tmp_path):

@@ -738,6 +738,18 @@ def frozen_adaptation(config: ControllerConfig) -> ControllerConfig:
     return ControllerConfig.model_validate(data)
 
 
+def scaled_gains(config: ControllerConfig, scale: GainTriple) -> ControllerConfig:
+    """``config`` with every channel's starting ``gains`` (of every channel set, in a mission)
+    multiplied by ``scale`` per gain, the bounds and the adaptation left as they are (a
+    campaign variant's ``gain_scale``: a detuned start, e.g. kp and ki x0.5). A scaled gain
+    outside its channel's [gain_min, gain_max] is a validation error naming it."""
+    data = config.model_dump()
+    for channels in (data["channels"], *data["channel_sets"].values()):
+        for channel in channels.values():
+            channel["gains"] = {name: value * getattr(scale, name) for name, value in channel["gains"].items()}
+    return ControllerConfig.model_validate(data)
+
+
 def is_live(config: BaseModel, path: str) -> bool:
     """Whether the dotted ``path`` (from ``config``, e.g. ``channels.delta_e.gains.kp``) may
     change in flight: every model along it lists the next key in its ``live_fields``."""

@@ -3,7 +3,7 @@ driver before any flight, every run identified by its specification alone.
 
 A run's phase overrides are merged in this order: the campaign's ``overrides``, the variant's
 ``overrides`` (over the variant's ``preset``), the axes (sim.turbulence,
-sim.sensor_noise.enabled, the perturbation set), then ``freeze_adaptation``. The run id is a
+sim.sensor_noise.enabled, the perturbation set), then ``gain_scale``, then ``freeze_adaptation``. The run id is a
 hash of the run's axis values and of its resolved configuration (so an edited phase file,
 perturbation or variant is a different run), never of where, when or in which order it ran.
 """
@@ -14,10 +14,14 @@ import itertools
 import json
 from dataclasses import asdict, dataclass
 
+from pydantic import ValidationError
+from tailsitter_sim.validation import error_lines
+
+from tailsitter_awpid.config import GainTriple, scaled_gains
 from tailsitter_awpid.config import frozen_adaptation as frozen_controller
 
 from ..flight.config import PhaseConfigError, deep_merge, load_phase
-from .schema import Campaign, CampaignFileError, PerturbationSet, Variant
+from .schema import Campaign, CampaignFileError, GainScale, PerturbationSet, Variant
 
 
 @dataclass(frozen=True)
@@ -60,8 +64,7 @@ def frozen_adaptation(cfg):
     """``cfg`` with every channel's gains frozen where they start: each channel's adaptation
     replaced by law ``none`` (tailsitter_awpid.config.frozen_adaptation), validated by the
     phase schema again."""
-    controller = frozen_controller(cfg.controller).model_dump(mode="python")
-    return type(cfg).model_validate({**cfg.model_dump(mode="python"), "controller": controller})
+    return _with_controller(cfg, frozen_controller(cfg.controller))
 
 
 def axis_overrides(turbulence: str, sensor_noise: bool, perturbation: PerturbationSet) -> dict:
@@ -69,8 +72,20 @@ def axis_overrides(turbulence: str, sensor_noise: bool, perturbation: Perturbati
                       perturbation.phase_overrides())
 
 
-def _load(phase: str, preset: str, overrides: dict, freeze: bool):
+def _with_controller(cfg, controller):
+    """``cfg`` with ``controller`` (a ControllerConfig), validated by the phase schema again."""
+    return type(cfg).model_validate({**cfg.model_dump(mode="python"), "controller": controller.model_dump(mode="python")})
+
+
+def _load(phase: str, preset: str, overrides: dict, gain_scale: GainScale, freeze: bool):
     cfg = load_phase(phase, preset, overrides)
+    if gain_scale != GainScale():
+        if cfg.controller is None:
+            raise PhaseConfigError(f"gain_scale: the {cfg.phase} phase has no controller")
+        try:
+            cfg = _with_controller(cfg, scaled_gains(cfg.controller, GainTriple(**gain_scale.model_dump())))
+        except ValidationError as err:
+            raise PhaseConfigError(f"gain_scale: {'; '.join(error_lines(err))}") from None
     if freeze:
         if cfg.controller is None:
             raise PhaseConfigError(f"freeze_adaptation: the {cfg.phase} phase has no controller")
@@ -98,7 +113,7 @@ def resolve(campaign: Campaign) -> RunSet:
 
     def job(label: str, phase: str, variant: Variant, t: str, n: bool, p: PerturbationSet) -> tuple[str, tuple]:
         overrides = deep_merge(deep_merge(campaign.overrides, variant.overrides), axis_overrides(t, n, p))
-        return label, (phase, variant.preset, overrides, variant.freeze_adaptation)
+        return label, (phase, variant.preset, overrides, variant.gain_scale, variant.freeze_adaptation)
 
     phases, variants, perturbations = campaign.phases, campaign.variants, campaign.perturbations
     checks = [  # each key alone first, so that an error names the key that brought it

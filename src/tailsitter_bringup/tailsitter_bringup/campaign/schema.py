@@ -18,6 +18,8 @@
       frozen: {freeze_adaptation: true}
       paper: {preset: paper}
       rls: {overrides: {identifiers: {drive: rls}}}
+      detuned: {gain_scale: {kp: 0.5, ki: 0.5}}   # every channel's starting kp, ki x0.5
+    recovery: {tuned: frozen, detuned: detuned_frozen, adapted: detuned}   # optional
 
 Unknown keys are errors and every error names its key. The values of a perturbation set and
 of the overrides are validated by the phase schema when the run set is resolved
@@ -82,14 +84,34 @@ class PerturbationSet(BaseModel):
         return {"sim": sim} if sim else {}
 
 
+class GainScale(StrictModel):
+    """Factors on every channel's starting kp, ki, kd (dimensionless, > 0)."""
+
+    kp: float = Field(1.0, gt=0)
+    ki: float = Field(1.0, gt=0)
+    kd: float = Field(1.0, gt=0)
+
+
 class Variant(StrictModel):
     """How the controller of a variant differs: a preset of the phase file, nested overrides
-    merged over it, and ``freeze_adaptation`` (every channel's adaptation law ``none``; the
-    identifiers still learn)."""
+    merged over it, ``gain_scale`` (every channel's starting gains times these factors, the
+    bounds kept: a detuned start) and ``freeze_adaptation`` (every channel's adaptation law
+    ``none``; the identifiers still learn)."""
 
     preset: str = "default"
     overrides: dict[str, Any] = Field(default_factory=dict)
+    gain_scale: GainScale = Field(default_factory=GainScale)
     freeze_adaptation: bool = False
+
+
+class Recovery(StrictModel):
+    """Three variants whose main tracking RMS gives the share of a detuned start's RMS gap that
+    the adaptation wins back (summary.md): ``tuned`` and ``detuned`` frozen, ``adapted`` the
+    detuned start adapting."""
+
+    tuned: str
+    detuned: str
+    adapted: str
 
 
 def _unique(values: list, what: str) -> list:
@@ -126,6 +148,7 @@ class Campaign(StrictModel):
     perturbations: dict[str, PerturbationSet] = Field(
         default_factory=lambda: {"nominal": PerturbationSet()}, min_length=1)
     variants: dict[str, Variant] = Field(default_factory=lambda: {"default": Variant()}, min_length=1)
+    recovery: Recovery | None = Field(None, description="variants compared by summary.md's recovery table")
 
     @field_validator("phases", "turbulence", "sensor_noise")
     @classmethod
@@ -150,6 +173,14 @@ class Campaign(StrictModel):
             if not re.match(NAME_PATTERN, name):
                 raise ValueError(f"{info.field_name}: name {name!r} must match {NAME_PATTERN}")
         return named
+
+    @model_validator(mode="after")
+    def _recovery_names_variants(self) -> "Campaign":
+        if self.recovery is not None:
+            for role, name in self.recovery.model_dump().items():
+                if name not in self.variants:
+                    raise ValueError(f"recovery.{role}: {name!r} is not a variant ({', '.join(self.variants)})")
+        return self
 
     @model_validator(mode="after")
     def _overrides_leave_axes_alone(self) -> "Campaign":

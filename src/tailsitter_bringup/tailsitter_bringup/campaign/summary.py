@@ -17,6 +17,13 @@ difference of the tracking RMS, each with a 95 % percentile-bootstrap interval o
 numbers). And per phase that has one (MAIN_TRACKING), the phase's main tracking RMS: over the
 pairs where both runs succeeded, the median of the paired ratio variant / reference with its
 bootstrap interval (a ratio of 0.75 is a 25 % cut).
+
+Recovery (a campaign with a ``recovery`` key): per phase group, over the seeds where the
+three variants all flew, the share of a detuned start's RMS gap that the adaptation wins back,
+``(median D - median A) / (median D - median T)`` of the main tracking RMS (and of each of its
+variables), D the detuned start frozen, A the detuned start adapting, T the tuned gains
+frozen; 1 is the tuned loop regained, 0 nothing won back. Its 95 % interval: percentile
+bootstrap over the seeds, resampling the three runs of a seed together (paired).
 """
 from __future__ import annotations
 
@@ -200,6 +207,69 @@ def main_rms_table(df: pd.DataFrame, variants: list[str]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _recovery(detuned: np.ndarray, adapted: np.ndarray, tuned: np.ndarray) -> float:
+    gap = np.median(detuned) - np.median(tuned)
+    return float((np.median(detuned) - np.median(adapted)) / gap) if gap != 0 else math.nan
+
+
+def recovery_table(df: pd.DataFrame, roles: dict[str, str]) -> pd.DataFrame:
+    """Per phase group and main variable (and ``main``, their root sum of squares): the
+    recovery of ``roles["adapted"]`` between ``roles["detuned"]`` and ``roles["tuned"]``
+    (module docstring), with its paired bootstrap interval, over the seeds where all three flew."""
+    flown = df[df["verdict"] != "error"].assign(main=main_rms(df))
+    runs = {role: flown[flown["variant"] == name].set_index(PAIR) for role, name in roles.items()}
+    rows = []
+    for phase, names in MAIN_TRACKING.items():
+        columns = ["main", *(f"tracking_rms.{n}" for n in names)]
+        parts = {role: r[r.index.get_level_values("phase") == phase] for role, r in runs.items()}
+        keys = parts["tuned"].index.intersection(parts["detuned"].index).intersection(parts["adapted"].index)
+        for key, seeds in pd.Series(0, index=keys).groupby(level=PAIR[:-1], sort=False):
+            index = seeds.index
+            successes = {role: int((part.loc[index, "verdict"] == "success").sum()) for role, part in parts.items()}
+            for column in columns:
+                values = {role: part.loc[index, column].to_numpy(dtype=float) for role, part in parts.items()}
+                finite = np.logical_and.reduce([np.isfinite(v) for v in values.values()])
+                d, a, t = (values[role][finite] for role in ("detuned", "adapted", "tuned"))
+                low, high = (bootstrap_interval_paired((d, a, t), _recovery) if len(d) >= 2
+                             else (math.nan, math.nan))
+                rows.append({**dict(zip(PAIR[:-1], key)), "variable": column.removeprefix("tracking_rms."),
+                             "seeds": len(d), "tuned_median": float(np.median(t)), "detuned_median": float(np.median(d)),
+                             "adapted_median": float(np.median(a)), "recovery": _recovery(d, a, t),
+                             "ci_low": low, "ci_high": high,
+                             "successes": f"{successes['tuned']} / {successes['detuned']} / {successes['adapted']}"})
+    return pd.DataFrame(rows)
+
+
+def bootstrap_interval_paired(samples: tuple[np.ndarray, ...], statistic) -> tuple[float, float]:
+    """Percentile-bootstrap CONFIDENCE interval of ``statistic(*samples)``, resampling the
+    samples' elements together (paired)."""
+    ci = stats.bootstrap(samples, statistic, paired=True, vectorized=False, n_resamples=BOOTSTRAP_RESAMPLES,
+                         confidence_level=CONFIDENCE, method="percentile",
+                         rng=np.random.default_rng(BOOTSTRAP_SEED)).confidence_interval
+    return float(ci.low), float(ci.high)
+
+
+def _recovery_section(df: pd.DataFrame, campaign: Campaign) -> list[str]:
+    if campaign.recovery is None:
+        return []
+    roles = campaign.recovery.model_dump()
+    table = recovery_table(df, roles)
+    if table.empty:
+        return []
+    shown = _labels(table, PAIR[:-1] + ["variable", "seeds"])
+    for role in ("tuned", "detuned", "adapted"):
+        shown[f"{roles[role]} median"] = table[f"{role}_median"].map(_num)
+    shown["recovery [95 %]"] = [_interval(r.recovery, r.ci_low, r.ci_high) for r in table.itertuples()]
+    shown["successes"] = table["successes"]
+    return ["## Recovery from detuned gains", "",
+            f"Share of the tracking-RMS gap between `{roles['detuned']}` and `{roles['tuned']}` that "
+            f"`{roles['adapted']}` wins back: (median {roles['detuned']} - median {roles['adapted']}) / "
+            f"(median {roles['detuned']} - median {roles['tuned']}) over the seeds where all three flew "
+            f"(`main`: the phase's main tracking RMS, summary.MAIN_TRACKING); 95 %: percentile bootstrap "
+            f"over the seeds, the three runs of a seed resampled together. Successes: "
+            f"{roles['tuned']} / {roles['detuned']} / {roles['adapted']}.", "", _markdown(shown), ""]
+
+
 def _num(x: float) -> str:
     return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.4g}"
 
@@ -290,6 +360,7 @@ def summary_markdown(df: pd.DataFrame, campaign: Campaign, total_runs: int) -> s
               f"{counts.get('failed', 0)} failed, {counts.get('error', 0)} error.", "",
               "## Success rate", "", success_markdown(df), ""]
     lines += _misses_section(df) + _criteria_section(df) + _paired_section(df, list(campaign.variants))
+    lines += _recovery_section(df, campaign)
     return "\n".join(lines)
 
 
