@@ -1,13 +1,13 @@
 """The certainty-equivalence law (adaptation.CertaintyEquivalenceLaw): the gains follow b_0 / b_hat
 through the low-pass, the projection, the rate limit, the dead zone and the warm-up; a gain set
-from outside is the new tuned gain; and it restores the tuned loop on an actuator weaker than the
-one its gains were tuned for."""
+from outside is the new tuned gain; it restores the tuned loop on an actuator weaker than the
+one its gains were tuned for; and with error_energy its design gains win back a detuned start."""
 import numpy as np
 import pytest
 from pydantic import ValidationError
 
 from tailsitter_awpid.adaptation import CertaintyEquivalenceLaw
-from tailsitter_awpid.config import CertaintyEquivalenceAdaptation
+from tailsitter_awpid.config import CertaintyEquivalenceAdaptation, ErrorEnergy
 from tailsitter_awpid.pid import AdaptiveIncrementalPID
 
 BOUNDS = (np.array([[-10.0, -10.0, -10.0]]), np.array([[10.0, 10.0, 10.0]]))
@@ -75,10 +75,11 @@ def test_parameters_are_validated_with_their_names():
             CertaintyEquivalenceAdaptation.model_validate({**good, key: value})
 
 
-def tilt_loop(b, ce, seconds=40.0, dt=0.01, seed=0):
-    """RMS of theta on theta'' = b u + gust torque (the hover tilt loop, gains tuned for b = -71.5
-    rad/s^2 per rad), with the identifier's estimate of the one-step d q / d u = b dt."""
-    pid = AdaptiveIncrementalPID(gains=[(-2.0, -0.02, 0.0)], gain_min=[(-6.0, -0.06, 0.0)],
+def tilt_loop(b, ce, seconds=40.0, dt=0.01, seed=0, start=(-2.0, -0.02, 0.0)):
+    """RMS of theta on theta'' = b u + gust torque (the hover tilt loop, gains ``start``, tuned
+    (-2, -0.02, 0) for b = -71.5 rad/s^2 per rad), with the identifier's estimate of the
+    one-step d q / d u = b dt."""
+    pid = AdaptiveIncrementalPID(gains=[start], gain_min=[(-6.0, -0.06, 0.0)],
                                  gain_max=[(-1.0, -0.01, 0.0)], u_min=[-0.4], u_max=[0.4], u_initial=[0.0],
                                  laws=[ce] if ce else [])
     rng = np.random.default_rng(seed)
@@ -114,3 +115,48 @@ def test_parameters_change_in_flight_and_the_ratio_carries_on():
     ce.reconfigure([new], np.inf)
     gains = steps(ce, gains, s=-0.35, n=10)
     np.testing.assert_allclose(gains[0, 0], -2.0 * 1.2, rtol=1e-6)
+
+
+def energy_law(rate_kp=0.02, dead_zone=0.01, leakage=0.002, **kwargs):
+    """``law(**kwargs)`` with the design gains adapting by error energy (ErrorEnergy)."""
+    ce = law(**kwargs)
+    ce._set_error_energy([ErrorEnergy(rates={"kp": rate_kp, "ki": rate_kp / 100, "kd": 0.0}, error_scale=0.05,
+                                      dead_zone=dead_zone, leakage=leakage)])
+    return ce
+
+
+def test_error_energy_raises_the_design_gains_along_kp_and_leaks_back():
+    gains = steps(energy_law(), np.array([[-1.0, -0.01, 0.0]]), s=-0.7, e=0.1, n=200)  # nominal b, large errors
+    assert gains[0, 0] < -1.5 and gains[0, 1] < -0.015  # raised along the sign of kp
+    gains = steps(energy_law(), np.array([[-1.0, -0.01, 0.0]]), s=-0.7, e=0.005, n=500)  # in the dead zone
+    assert gains.tolist() == [[-1.0, -0.01, 0.0]]
+    ce = energy_law()
+    gains = steps(ce, np.array([[-1.0, -0.01, 0.0]]), s=-0.7, e=0.1, n=200)
+    raised = gains[0, 0]
+    gains = steps(ce, gains, s=-0.7, e=0.0, n=2000)  # errors gone: leaks back to the gain set from outside
+    assert raised < -1.5 and abs(gains[0, 0] + 1.0) < 0.05 * abs(raised + 1.0)
+
+
+def test_error_energy_and_the_effectiveness_ratio_multiply():
+    """Half the actuator: the ratio doubles whatever the design gains became."""
+    ce = energy_law(dead_zone=1.0)  # error energy off (the errors stay in its dead zone)
+    gains = steps(ce, np.array([[-2.0, -0.02, 0.0]]), s=-0.35, e=0.1, n=2000)
+    np.testing.assert_allclose(gains[0, :2], [-4.0, -0.04], rtol=1e-6)
+    ce = energy_law(rate_kp=0.0, leakage=0.0)  # rates 0: exactly the law without error energy
+    reference = steps(law(), np.array([[-2.0, -0.02, 0.0]]), s=-0.5, e=0.1, n=700)
+    np.testing.assert_array_equal(steps(ce, np.array([[-2.0, -0.02, 0.0]]), s=-0.5, e=0.1, n=700), reference)
+
+
+def test_on_a_detuned_start_the_error_energy_wins_back_the_tuned_loop():
+    """The hover tilt loop started at half its tuned gains on the nominal actuator."""
+    def detuned(ce):
+        pid_gains = (-1.0, -0.01, 0.0)
+        return tilt_loop(-71.5, ce, start=pid_gains)
+    tuned, _ = tilt_loop(-71.5, None)
+    frozen, _ = detuned(None)
+    plain, _ = detuned(law(b0=-0.715, smoothing=0.01, dead_zone=0.002, rate=0.002))
+    adaptive, gains = detuned(energy_law(rate_kp=0.04, dead_zone=0.005, leakage=0.0005, b0=-0.715, smoothing=0.01,
+                                         rate=0.002))  # the error-energy parameters of test_lyapunov.py's loop
+    assert frozen > 1.2 * tuned  # half the gains cost tracking ...
+    assert plain > frozen - 0.1 * (frozen - tuned)  # ... certainty equivalence alone keeps them (b_hat = b_0) ...
+    assert adaptive < frozen - 0.5 * (frozen - tuned) and gains[0] < -1.5  # ... error energy wins back half

@@ -25,8 +25,8 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
-from .config import (Adaptation, CertaintyEquivalenceAdaptation, FrozenAdaptation, LyapunovAdaptation,
-                     MitAdaptation)
+from .config import (Adaptation, CertaintyEquivalenceAdaptation, ErrorEnergy, FrozenAdaptation,
+                     LyapunovAdaptation, MitAdaptation)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
@@ -75,6 +75,17 @@ class MitRule:
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
+def _error_energy_step(i, j, rates, scale2, dead_zone, leakage, anchor, g, gain_min, gain_max, e):
+    """One error-energy step of the gains g (3,) of law row i, channel j, in place."""
+    excess = max(abs(e[j]) - dead_zone[i], 0.0)
+    psi = excess * excess / (scale2[i] + excess * excess)  # normalised error energy, [0, 1)
+    direction = 1.0 if anchor[i, 0] > 0.0 else (-1.0 if anchor[i, 0] < 0.0 else 0.0)
+    for c in range(3):
+        step = g[c] + direction * rates[i, c] * psi - leakage[i] * (g[c] - anchor[i, c])
+        g[c] = min(max(step, gain_min[j, c]), gain_max[j, c])
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
 def _lyapunov_update(channels, rates, scale2, dead_zone, leakage, anchor, last, gains, gain_min, gain_max,
                      e, unsaturated):
     """LyapunovLaw on the rows ``channels`` of ``gains``; per-law arrays are (len(channels), ...)."""
@@ -84,12 +95,7 @@ def _lyapunov_update(channels, rates, scale2, dead_zone, leakage, anchor, last, 
             if gains[j, c] != last[i, c]:  # set from outside since the last step: the new anchor
                 anchor[i, c] = gains[j, c]
         if unsaturated[j] and np.isfinite(e[j]):
-            excess = max(abs(e[j]) - dead_zone[i], 0.0)
-            psi = excess * excess / (scale2[i] + excess * excess)  # normalised error energy, [0, 1)
-            direction = 1.0 if anchor[i, 0] > 0.0 else (-1.0 if anchor[i, 0] < 0.0 else 0.0)
-            for c in range(3):
-                g = gains[j, c] + direction * rates[i, c] * psi - leakage[i] * (gains[j, c] - anchor[i, c])
-                gains[j, c] = min(max(g, gain_min[j, c]), gain_max[j, c])
+            _error_energy_step(i, j, rates, scale2, dead_zone, leakage, anchor, gains[j], gain_min, gain_max, e)
         for c in range(3):
             last[i, c] = gains[j, c]
 
@@ -149,13 +155,18 @@ class LyapunovLaw:
 
 @njit(cache=True, fastmath=False, error_model="numpy")
 def _certainty_equivalence_update(channels, b0, smoothing, dead_zone, ratio_min, ratio_max, rate, warmup,
-                                  step, b_hat, ratio, anchor, last, gains, gain_min, gain_max, e, s, unsaturated):
+                                  step, b_hat, ratio, anchor, design, last, energy_rates, energy_scale2,
+                                  energy_dead_zone, energy_leakage, gains, gain_min, gain_max, e, s, unsaturated):
     """CertaintyEquivalenceLaw on the rows ``channels`` of ``gains``; per-law arrays are (len(channels), ...)."""
     for i in range(channels.shape[0]):
         j = channels[i]
         for c in range(3):
             if gains[j, c] != last[i, c]:  # set from outside since the last step: the new tuned gain
                 anchor[i, c] = gains[j, c]
+                design[i, c] = gains[j, c]
+        if unsaturated[j] and np.isfinite(e[j]):  # the design gains' error-energy rule (rates 0: fixed)
+            _error_energy_step(i, j, energy_rates, energy_scale2, energy_dead_zone, energy_leakage, anchor,
+                               design[i], gain_min, gain_max, e)
         sign = 1.0 if b0[i] > 0.0 else -1.0
         if (step[0] >= warmup[i] and unsaturated[j] and np.isfinite(s[j]) and np.isfinite(e[j])
                 and abs(e[j]) > dead_zone[i]):
@@ -164,7 +175,7 @@ def _certainty_equivalence_update(channels, b0, smoothing, dead_zone, ratio_min,
         b_hat[i] = sign * magnitude  # projection onto the plant's sign and the ratio bounds
         ratio[i] += min(max(abs(b0[i]) / magnitude - ratio[i], -rate[i]), rate[i])
         for c in range(3):
-            gains[j, c] = min(max(ratio[i] * anchor[i, c], gain_min[j, c]), gain_max[j, c])
+            gains[j, c] = min(max(ratio[i] * design[i, c], gain_min[j, c]), gain_max[j, c])
             last[i, c] = gains[j, c]
     step[0] += 1
 
@@ -178,6 +189,9 @@ class CertaintyEquivalenceLaw:
         r     += clip(|b_0| / |b_hat| - r, -rate, rate)
         g      = clip(r g_0, gain_min, gain_max)        for g in kp, ki, kd
 
+    and, with ``error_energy``, the design gains g_0 first take the error-energy step of
+    LyapunovLaw (leaking back to the gains set from outside), so that a design that leaves
+    larger errors than its dead zone is raised as well (config.CertaintyEquivalenceAdaptation).
     Each channel's loop gain is the product of its PID gains and the plant's control
     effectiveness b, the one-step response of the channel's sensitivity_output to its actuator;
     the gains g_0 were tuned for b_0 (``nominal_sensitivity``), so on a vehicle whose b differs
@@ -208,14 +222,31 @@ class CertaintyEquivalenceLaw:
         self.rate = np.array(rate, dtype=float).reshape(n)
         self.b_hat = self.b0.copy()  # the estimate starts at the nominal vehicle's
         self.ratio = np.ones(n)  # r = b_0 / b_hat, the gains' scale
-        self.anchor = np.full((n, 3), np.nan)  # g_0; set from the gains at the first step
+        self.anchor = np.full((n, 3), np.nan)  # g_0 as set from outside; set from the gains at the first step
+        self.design = np.full((n, 3), np.nan)  # g_0 after its error-energy adaptation (= anchor without it)
         self.last = np.full((n, 3), np.nan)  # the gains this law left at its last step
         self.step = np.zeros(1, dtype=np.int64)  # steps since the start
+        self.energy_rates = np.zeros((n, 3))  # ErrorEnergy per channel; rates 0: the design gains fixed
+        self.energy_scale2 = np.ones(n)
+        self.energy_dead_zone = np.zeros(n)
+        self.energy_leakage = np.zeros(n)
+
+    def _set_error_energy(self, configs: Sequence[ErrorEnergy | None]) -> None:
+        for i, cfg in enumerate(configs):
+            if cfg is None:
+                self.energy_rates[i], self.energy_scale2[i], self.energy_dead_zone[i], self.energy_leakage[i] = 0, 1, 0, 0
+            else:
+                self.energy_rates[i] = cfg.rates.as_tuple()
+                self.energy_scale2[i] = cfg.error_scale ** 2
+                self.energy_dead_zone[i] = cfg.dead_zone
+                self.energy_leakage[i] = cfg.leakage
 
     @classmethod
     def from_config(cls, channels: Sequence[int], configs: Sequence[CertaintyEquivalenceAdaptation],
                     sensitivity_clip: float) -> "CertaintyEquivalenceLaw":
-        return cls(channels, *cls._parameters(configs))
+        law = cls(channels, *cls._parameters(configs))
+        law._set_error_energy([c.error_energy for c in configs])
+        return law
 
     @staticmethod
     def _parameters(configs: Sequence[CertaintyEquivalenceAdaptation]):
@@ -229,11 +260,14 @@ class CertaintyEquivalenceLaw:
         for array, new in zip((self.b0, self.smoothing, self.dead_zone, self.warmup, self.ratio_min,
                                self.ratio_max, self.rate), values):
             array[:] = new
+        self._set_error_energy([c.error_energy for c in configs])
 
     def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated) -> None:
         _certainty_equivalence_update(self.channels, self.b0, self.smoothing, self.dead_zone, self.ratio_min,
                                       self.ratio_max, self.rate, self.warmup, self.step, self.b_hat, self.ratio,
-                                      self.anchor, self.last, gains, gain_min, gain_max, e, s, unsaturated)
+                                      self.anchor, self.design, self.last, self.energy_rates, self.energy_scale2,
+                                      self.energy_dead_zone, self.energy_leakage, gains, gain_min, gain_max, e, s,
+                                      unsaturated)
 
 
 class FrozenGains:

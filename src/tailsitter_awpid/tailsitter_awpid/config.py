@@ -86,10 +86,11 @@ class MitAdaptation(StrictModel):
         return self
 
 
-class LyapunovAdaptation(StrictModel):
-    """Error-energy law with leakage (adaptation.LyapunovLaw): each gain's magnitude grows, along
-    the sign of the channel's kp, with the channel's normalised squared error and leaks back to
-    the gains last set from outside (the phase file, a parameter change):
+class ErrorEnergy(StrictModel):
+    """The error-energy rule (adaptation.LyapunovLaw; also the design-gain adaptation of
+    certainty equivalence): each gain's magnitude grows, along the sign of the channel's kp,
+    with the channel's normalised squared error and leaks back to the gains last set from
+    outside (the phase file, a parameter change):
 
         psi = max(|e| - dead_zone, 0)^2 / (error_scale^2 + max(|e| - dead_zone, 0)^2)   in [0, 1)
         g  += sign(kp_0) rate_g psi - leakage (g - g_0)
@@ -99,7 +100,6 @@ class LyapunovAdaptation(StrictModel):
     per sample (dt / T for a return time constant T; 0.002 = 5 s at 100 Hz).
     """
 
-    law: Literal["lyapunov"]
     rates: GainTriple
     error_scale: float = Field(gt=0, description="channel-error unit: psi = 1/2 at this error beyond the dead zone")
     dead_zone: float = Field(0.0, ge=0, description="channel-error unit: no adaptation below this |e|")
@@ -107,9 +107,15 @@ class LyapunovAdaptation(StrictModel):
     live_fields: ClassVar[frozenset[str]] = frozenset({"rates", "error_scale", "dead_zone", "leakage"})
 
     @model_validator(mode="after")
-    def _check_rates(self) -> "LyapunovAdaptation":
+    def _check_rates(self) -> "ErrorEnergy":
         _check_nonnegative(self.rates, "rates")
         return self
+
+
+class LyapunovAdaptation(ErrorEnergy):
+    """The error-energy law with leakage (ErrorEnergy, adaptation.LyapunovLaw) on the gains."""
+
+    law: Literal["lyapunov"]
 
 
 class CertaintyEquivalenceAdaptation(StrictModel):
@@ -121,6 +127,12 @@ class CertaintyEquivalenceAdaptation(StrictModel):
         b_hat  = sign(b_0) clip(sign(b_0) b_hat, |b_0| / ratio_max, |b_0| / ratio_min)   (projection)
         r     += clip(|b_0| / |b_hat| - r, -rate, rate)                                  (rate limit)
         g      = clip(r g_0, gain_min, gain_max)       for g in kp, ki, kd
+
+    With ``error_energy`` (ErrorEnergy), the design gains g_0 themselves adapt by the
+    error-energy rule before the scaling (g_0 leaks back to the gains set from outside and is
+    kept in [gain_min, gain_max]): b_0 / b_hat gives back the loop gain the design gains
+    meant on a vehicle whose effectiveness changed, the error energy raises a design that
+    leaves larger errors than its dead zone (gains that were wrong on the nominal vehicle).
 
     ``nominal_sensitivity`` b_0: the channel sensitivity s (sensitivity_sign times the
     identifier's d y(k+1)/d u(k), the sensitivity_output's unit per actuator unit) on the
@@ -139,8 +151,10 @@ class CertaintyEquivalenceAdaptation(StrictModel):
     ratio_min: float = Field(gt=0, le=1, description="lowest gain ratio b_0 / b_hat")
     ratio_max: float = Field(ge=1, description="highest gain ratio b_0 / b_hat")
     rate: float = Field(gt=0, description="largest change of the gain ratio per sample")
+    error_energy: ErrorEnergy | None = Field(None, description="the design gains' own adaptation (none: fixed)")
     live_fields: ClassVar[frozenset[str]] = frozenset(
-        {"nominal_sensitivity", "smoothing", "dead_zone", "warmup_samples", "ratio_min", "ratio_max", "rate"})
+        {"nominal_sensitivity", "smoothing", "dead_zone", "warmup_samples", "ratio_min", "ratio_max", "rate",
+         "error_energy"})
 
     @model_validator(mode="after")
     def _check_nominal(self) -> "CertaintyEquivalenceAdaptation":

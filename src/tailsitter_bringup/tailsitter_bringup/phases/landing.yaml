@@ -96,7 +96,10 @@ controller:
     delta_r:               # u4: rotation about body z (north in hover): tilts the thrust east/west
       error: {psi: 1.0, r: 0.2}
       gains: {kp: -4.5, ki: -0.045, kd: 0.0}
-      adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.145, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}   # the weakest hover actuator: the error-energy law saturated it and tipped the landing over; this one restores its tuned loop gain only
+      adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.145, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002,
+                   error_energy: {rates: {kp: 0.045, ki: 0.00045, kd: 0.0}, error_scale: 0.05, dead_zone: 0.01, leakage: 0.002}}
+                   # the weakest hover actuator: b_0 / b_hat restores its loop gain on a weaker rudder; the error energy
+                   # (1 % of the tuned kp per sample, like the other hover channels) raises gains that leave large errors (a detuned start)
       gain_min: {kp: -6.0, ki: -0.06, kd: -0.05}
       gain_max: {kp: -2.0, ki: -0.02, kd: 0.0}
       limits: [-0.4, 0.4]
@@ -170,4 +173,4 @@ presets:
         delta_e:
           adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.72, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}
         delta_r:
-          adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.145, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}
+          adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.145, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002, error_energy: null}   # b_0 / b_hat only
