@@ -60,10 +60,7 @@ controller:
     delta_e:               # u2: pitch (reference from the altitude loop); stiff against the gusts' alpha
       error: {theta: 1.0, q: 0.03}   # the airframe damps pitch itself (M_q = -19.5 /s): zeta 0.8 with this
       gains: {kp: -5.0, ki: -0.05, kd: 0.0}
-      adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.62, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002,
-                   error_energy: {rates: {kp: 0.1, ki: 0.001, kd: 0.0}, error_scale: 0.05, dead_zone: 0.01, leakage: 0.002}}
-                   # b_0 / b_hat restores the loop gain on a weaker elevator; the error energy (2 % of the tuned kp per
-                   # sample, like the other cruise channels) raises gains that leave large errors (a detuned start)
+      adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.62, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}   # the error-energy law followed the stall limiter's noisy reference; this one restores the tuned loop gain only
       gain_min: {kp: -7.5, ki: -0.075, kd: -0.05}
       gain_max: {kp: -2.5, ki: -0.025, kd: 0.0}
       limits: [-0.4, 0.4]
@@ -154,6 +151,6 @@ presets:
     controller:
       channels:
         delta_e:
-          adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.62, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002, error_energy: null}   # b_0 / b_hat only
+          adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.62, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}
         delta_r:
           adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.28, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}
