@@ -1,4 +1,7 @@
 """Gain adaptation laws: what moves each channel's kp, ki, kd between two steps of eq 32.
+    and, with ``error_energy``, the design gains g_0 first take the error-energy step of
+    LyapunovLaw (leaking back to the gains set from outside), so that a design that leaves
+    larger errors than its dead zone is raised as well (config.CertaintyEquivalenceAdaptation).
 
 A law is a class that adapts the gains of the channels it was built for. Its one per-step
 call is
@@ -25,8 +28,8 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
-from .config import (Adaptation, CertaintyEquivalenceAdaptation, FrozenAdaptation, LyapunovAdaptation,
-                     MitAdaptation)
+from .config import (Adaptation, CertaintyEquivalenceAdaptation, ErrorEnergy, FrozenAdaptation,
+                     LyapunovAdaptation, MitAdaptation)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
@@ -75,23 +78,30 @@ class MitRule:
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
+def _error_energy_step(rates, scale2, dead_zone, leakage, anchor, g, gain_min, gain_max, e):
+    """One error-energy step (ErrorEnergy) of the gains g (3,), in place: rates (3,), anchor g_0
+    (3,), the channel's bounds (3,) and error e."""
+    excess = max(abs(e) - dead_zone, 0.0)
+    psi = excess * excess / (scale2 + excess * excess)  # normalised error energy, [0, 1)
+    direction = 1.0 if anchor[0] > 0.0 else (-1.0 if anchor[0] < 0.0 else 0.0)
+    for c in range(3):
+        step = g[c] + direction * rates[c] * psi - leakage * (g[c] - anchor[c])
+        g[c] = min(max(step, gain_min[c]), gain_max[c])
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
 def _lyapunov_update(channels, parameters, state, gains, gain_min, gain_max, e, unsaturated):
     """LyapunovLaw on the rows ``channels`` of ``gains``. Per law channel i: ``parameters[i]`` =
     [rate kp, rate ki, rate kd, error_scale^2, dead_zone, leakage], ``state[i]`` = [anchor (3),
     last (3)] (the gains g_0, and those this law left at its last step)."""
     for i in range(channels.shape[0]):
         j = channels[i]
-        scale2, dead_zone, leakage = parameters[i, 3], parameters[i, 4], parameters[i, 5]
         for c in range(3):
             if gains[j, c] != state[i, 3 + c]:  # set from outside since the last step: the new anchor
                 state[i, c] = gains[j, c]
         if unsaturated[j] and np.isfinite(e[j]):
-            excess = max(abs(e[j]) - dead_zone, 0.0)
-            psi = excess * excess / (scale2 + excess * excess)  # normalised error energy, [0, 1)
-            direction = 1.0 if state[i, 0] > 0.0 else (-1.0 if state[i, 0] < 0.0 else 0.0)
-            for c in range(3):
-                g = gains[j, c] + direction * parameters[i, c] * psi - leakage * (gains[j, c] - state[i, c])
-                gains[j, c] = min(max(g, gain_min[j, c]), gain_max[j, c])
+            _error_energy_step(parameters[i, :3], parameters[i, 3], parameters[i, 4], parameters[i, 5],
+                               state[i, :3], gains[j], gain_min[j], gain_max[j], e[j])
         for c in range(3):
             state[i, 3 + c] = gains[j, c]
 
@@ -154,8 +164,10 @@ class LyapunovLaw:
 @njit(cache=True, fastmath=False, error_model="numpy")
 def _certainty_equivalence_update(channels, parameters, state, step, gains, gain_min, gain_max, e, s, unsaturated):
     """CertaintyEquivalenceLaw on the rows ``channels`` of ``gains``. Per law channel i:
-    ``parameters[i]`` = CertaintyEquivalenceLaw.FIELDS' values, ``state[i]`` = [b_hat, ratio,
-    anchor (3), last (3)] (the gains g_0, and those this law left at its last step)."""
+    ``parameters[i]`` = CertaintyEquivalenceLaw.FIELDS' values, then the design gains' error
+    energy [rate kp, rate ki, rate kd, error_scale^2, dead_zone, leakage] (rates 0: fixed);
+    ``state[i]`` = [b_hat, ratio, anchor (3), last (3), design (3)] (the gains g_0 set from
+    outside, those this law left at its last step, g_0 after its error-energy step)."""
     for i in range(channels.shape[0]):
         j = channels[i]
         b0, smoothing, dead_zone, warmup = parameters[i, 0], parameters[i, 1], parameters[i, 2], parameters[i, 3]
@@ -163,6 +175,10 @@ def _certainty_equivalence_update(channels, parameters, state, step, gains, gain
         for c in range(3):
             if gains[j, c] != state[i, 5 + c]:  # set from outside since the last step: the new tuned gain
                 state[i, 2 + c] = gains[j, c]
+                state[i, 8 + c] = gains[j, c]
+        if unsaturated[j] and np.isfinite(e[j]):  # the design gains' error-energy rule (rates 0: fixed)
+            _error_energy_step(parameters[i, 7:10], parameters[i, 10], parameters[i, 11], parameters[i, 12],
+                               state[i, 2:5], state[i, 8:11], gain_min[j], gain_max[j], e[j])
         sign = 1.0 if b0 > 0.0 else -1.0
         if (step[0] >= warmup and unsaturated[j] and np.isfinite(s[j]) and np.isfinite(e[j])
                 and abs(e[j]) > dead_zone):
@@ -171,7 +187,7 @@ def _certainty_equivalence_update(channels, parameters, state, step, gains, gain
         state[i, 0] = sign * magnitude  # projection onto the plant's sign and the ratio bounds
         state[i, 1] += min(max(abs(b0) / magnitude - state[i, 1], -rate), rate)
         for c in range(3):
-            gains[j, c] = min(max(state[i, 1] * state[i, 2 + c], gain_min[j, c]), gain_max[j, c])
+            gains[j, c] = min(max(state[i, 1] * state[i, 8 + c], gain_min[j, c]), gain_max[j, c])
             state[i, 5 + c] = gains[j, c]
     step[0] += 1
 
@@ -207,9 +223,11 @@ class CertaintyEquivalenceLaw:
         self.channels = np.array(channels, dtype=np.int64)
         n = len(self.channels)
         # one array of parameters and one of state, so one compiled call takes few arguments
-        self.parameters = np.empty((n, len(self.FIELDS)))  # columns: FIELDS
+        self.parameters = np.empty((n, len(self.FIELDS) + 6))  # columns: FIELDS, then the error energy
         self._set((nominal_sensitivity, smoothing, dead_zone, warmup_samples, ratio_min, ratio_max, rate))
-        self.state = np.full((n, 8), np.nan)  # [b_hat, ratio r = b_0 / b_hat, anchor g_0 (3), last gains (3)]
+        self._set_error_energy([None] * n)
+        # [b_hat, ratio r = b_0 / b_hat, anchor g_0 (3), last gains (3), design gains (3)]
+        self.state = np.full((n, 11), np.nan)
         self.state[:, 0] = self.parameters[:, 0]  # the estimate starts at the nominal vehicle's
         self.state[:, 1] = 1.0  # the gains' scale; the anchor is set from the gains at the first step
         self.step = np.zeros(1, dtype=np.int64)  # steps since the start
@@ -218,10 +236,18 @@ class CertaintyEquivalenceLaw:
         for column, value in enumerate(values):  # warmup_samples too: integers are exact as floats
             self.parameters[:, column] = np.array(value, dtype=float).reshape(len(self.channels))
 
+    def _set_error_energy(self, configs: Sequence[ErrorEnergy | None]) -> None:
+        energy = self.parameters[:, len(self.FIELDS):]  # [rates (3), error_scale^2, dead_zone, leakage]
+        for i, cfg in enumerate(configs):
+            energy[i] = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0) if cfg is None else \
+                (*cfg.rates.as_tuple(), cfg.error_scale ** 2, cfg.dead_zone, cfg.leakage)
+
     @classmethod
     def from_config(cls, channels: Sequence[int], configs: Sequence[CertaintyEquivalenceAdaptation],
                     sensitivity_clip: float) -> "CertaintyEquivalenceLaw":
-        return cls(channels, *cls._parameters(configs))
+        law = cls(channels, *cls._parameters(configs))
+        law._set_error_energy([c.error_energy for c in configs])
+        return law
 
     @staticmethod
     def _parameters(configs: Sequence[CertaintyEquivalenceAdaptation]):
@@ -232,6 +258,7 @@ class CertaintyEquivalenceLaw:
 
     def reconfigure(self, configs: Sequence[CertaintyEquivalenceAdaptation], sensitivity_clip: float) -> None:
         self._set(self._parameters(configs))
+        self._set_error_energy([c.error_energy for c in configs])
 
     def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated) -> None:
         _certainty_equivalence_update(self.channels, self.parameters, self.state, self.step, gains, gain_min,
