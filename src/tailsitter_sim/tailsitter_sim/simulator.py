@@ -196,7 +196,12 @@ class Simulator:
 
     def air_data(self) -> np.ndarray:
         """True [Va alpha beta] (m/s, rad, rad) relative to the air: steady wind plus this step's gust."""
-        return stepping.true_air_data(self.x13, self._air_ned)
+        return self._air_data.copy()
+
+    @property
+    def airspeed(self) -> float:
+        """True airspeed Va (m/s) at this step: ``air_data()[0]`` without the copy."""
+        return float(self._air_data[0])
 
     def measured_air_data(self) -> np.ndarray:
         """[Va alpha beta] of the pitot-static probe and vanes, with this step's noise if enabled.
@@ -331,6 +336,7 @@ class Simulator:
         the air data [Va alpha beta] from its own stream)."""
         x = self.x13
         accel, air = stepping.true_sensors(x, self.delta, self._air_ned, self._params, self.on_ground)
+        self._air_data = air  # x13 and _air_ned change only in reset and step, both end here
         if not self._noise_enabled:
             self._measured, self._gyro, self._accel, self._measured_air_data = x.copy(), x[10:13].copy(), accel, air
             return
