@@ -2,9 +2,10 @@
 from __future__ import annotations
 
 from pydantic import ValidationError
+from tailsitter_sim.frames import as_vector
 from tailsitter_sim.validation import error_lines
 
-from .config import RLSConfig, WNNConfig, WNNSPConfig
+from .config import N_INPUTS, N_OUTPUTS, RLSConfig, WNNConfig, WNNSPConfig
 from .identifier import OnlineIdentifier
 from .rls import RLSIdentifier
 from .wnn import WNNIdentifier
@@ -68,17 +69,21 @@ class IdentifierBank:
 
     def __init__(self, configs: dict, seed: int = 0) -> None:
         self.identifiers = {name: make_identifier(name, config, seed) for name, config in configs.items()}
-        self._diverged: set[str] = set()
+        # per step: the bound update methods, and the identifiers not yet reported diverged
+        self._updates = [(name, identifier.update_checked) for name, identifier in self.identifiers.items()]
+        self._undiverged = list(self.identifiers.items())
 
     def update(self, u_prev, y) -> dict:
-        return {name: identifier.update(u_prev, y) for name, identifier in self.identifiers.items()}
+        u, y = as_vector(u_prev, N_INPUTS, "u_prev"), as_vector(y, N_OUTPUTS, "y")  # once for all
+        return {name: update(u, y) for name, update in self._updates}
 
     def new_events(self) -> list[str]:
         events = []
-        for name, identifier in self.identifiers.items():
-            if identifier.guard_trips and name not in self._diverged:
-                self._diverged.add(name)
+        for name, identifier in self._undiverged:
+            if identifier.guard_trips:
                 events.append(f"divergence:{name}")
+        if events:
+            self._undiverged = [(name, ident) for name, ident in self._undiverged if not ident.guard_trips]
         return events
 
     def retune(self, name: str, config) -> None:

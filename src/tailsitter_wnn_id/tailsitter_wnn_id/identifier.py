@@ -116,8 +116,11 @@ class OnlineIdentifier(ABC):
 
     def update(self, u_prev, y) -> IdentifierOutput:
         """One online step with u(k-1) (4,) and y(k) (12,); returns the a-priori estimate."""
-        u = as_vector(u_prev, N_INPUTS, "u_prev")
-        y = as_vector(y, N_OUTPUTS, "y")
+        return self.update_checked(as_vector(u_prev, N_INPUTS, "u_prev"), as_vector(y, N_OUTPUTS, "y"))
+
+    def update_checked(self, u: np.ndarray, y: np.ndarray) -> IdentifierOutput:
+        """:meth:`update` of inputs already checked by ``as_vector`` (float arrays of shape
+        (4,) and (12,)): what a bank of identifiers calls, having checked them once for all."""
         if self._u0 is not None and kernels.regular_inputs(u, y, self._y_prev, self._work):
             self._last_u, self._last_y = u, y  # the last finite inputs
         else:
