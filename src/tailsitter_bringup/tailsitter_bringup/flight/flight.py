@@ -98,10 +98,10 @@ PRODUCERS: dict[str, Callable[..., object]] = {
     "reference": attrgetter("output.reference"),
     "gains": attrgetter("output.gains"),
     "wind_estimate": lambda s: getattr(s.output, "wind_ned", None),
-    "estimates": lambda s, identifier: s.identifiers[identifier].y_hat,
+    "estimates": lambda identifier: lambda s: s.identifiers[identifier].y_hat,
 }
 """Record name -> its value in a step (None: not produced), ``(step)`` or, for a
-per-identifier signal, ``(step, identifier)``: the flight's own producers of the recorded
+per-identifier signal, ``(identifier) -> (step)``: the flight's own producers of the recorded
 signals (tailsitter_sim.signals.RECORDED). A signal without an entry here is produced by a
 hook, which calls ``step.put(key, value)`` in its ``before_plant`` (or in an ``after_step``
 that runs before the :class:`Recorder`)."""
@@ -161,7 +161,7 @@ class Flight:
         sim, identifiers, announced = self.sim, self.identifiers, self._announced
         t = sim.t
         x = sim.measured_x13()
-        step = Step(self.k, t, sim.x13, x, sim.measured_air_data(), sim.air_data()[0],
+        step = Step(self.k, t, sim.x13, x, sim.measured_air_data(), sim.airspeed,
                     identifiers.update(self.u_prev, state12_from_x13(x)))
         events = step.events
         by_identifier, by_controller = announced[IDENTIFIER_ORIGIN], announced[CONTROLLER_ORIGIN]
@@ -213,9 +213,13 @@ class Recorder(Hook):
         self._arrays: dict[str, np.ndarray] = {}
         self._events: list[tuple[float, str]] = []
         self._n = 0
-        self._slots: list[list] = []  # [producer, array or None, key, shape] per record key
+        self._resolved = False
+        # per step, in table order: (producer, array) of the keys stored already, and
+        # (producer, key, shape) of those not produced yet (checked each step until they are)
+        self._stored: list[tuple[Callable, np.ndarray]] = []
+        self._pending: list[tuple[Callable, str, tuple]] = []
 
-    def _resolve(self, step: Step) -> list[list]:
+    def _resolve(self, step: Step) -> None:
         for name, signal in self.signals.items():
             produce = PRODUCERS.get(name)
             keys = ([(identifier, signal.key(identifier)) for identifier in step.identifiers]
@@ -226,22 +230,37 @@ class Recorder(Hook):
                 elif identifier is None:
                     slot_producer = produce
                 else:
-                    slot_producer = partial(produce, identifier=identifier)
-                self._slots.append([slot_producer, None, key, signal.record_shape])
-        return self._slots
+                    slot_producer = produce(identifier)
+                self._pending.append((slot_producer, key, signal.record_shape))
+        self._resolved = True
 
     def after_step(self, flight: Flight, step: Step) -> None:
         k = step.k
-        for slot in self._slots or self._resolve(step):
-            value = slot[0](step)
+        if not self._resolved:
+            self._resolve(step)
+        for produce, array in self._stored:
+            value = produce(step)
             if value is not None:
-                array = slot[1]
-                if array is None:  # the first step that produces it
-                    array = slot[1] = self._arrays[slot[2]] = np.empty((flight.steps, *slot[3]))
                 array[k] = value
+        if self._pending:
+            self._store_new(flight, step)
         if step.events:
             self._events.extend(step.events)
         self._n = k + 1
+
+    def _store_new(self, flight: Flight, step: Step) -> None:
+        """Give each pending key that ``step`` produces its array (in table order) and store it."""
+        pending = []
+        for slot in self._pending:
+            produce, key, shape = slot
+            value = produce(step)
+            if value is None:
+                pending.append(slot)
+                continue
+            array = self._arrays[key] = np.empty((flight.steps, *shape))
+            array[step.k] = value
+            self._stored.append((produce, array))
+        self._pending = pending
 
     def record(self, flight: Flight) -> FlightRecord:
         return FlightRecord.from_signals({key: a[: self._n] for key, a in self._arrays.items()},
