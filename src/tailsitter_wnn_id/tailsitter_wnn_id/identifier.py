@@ -72,8 +72,6 @@ class OnlineIdentifier(ABC):
         """``increments``: (12,) bool, outputs identified through their per-step change, in
         units of ``increment_scale`` (the output's unit per update)."""
         self._increments = np.zeros(N_OUTPUTS, bool) if increments is None else np.asarray(increments, bool)
-        self._any_increments = bool(self._increments.any())
-        self._levels = ~self._increments  # the outputs identified as they are
         self._y_scale = np.where(self._increments, increment_scale, np.asarray(scaling.output_scale, dtype=float))
         self._u_scale = np.asarray(scaling.input_scale, dtype=float)
         self._sensitivity_scale = self._y_scale[:, None] / self._u_scale[None, :]
@@ -139,14 +137,9 @@ class OnlineIdentifier(ABC):
                 y[_ANGLES] = self._y_prev[_ANGLES] + wrap_to_pi(turn)
         if self.updates == 1:  # second sample: the operating point of the increments, y(1) - y(0)
             self._dy0 = np.where(self._increments, y - self._y_prev, 0.0)
-        if self._any_increments:  # y(k-1) + dy0 for the increments, y0 for the others
-            origin = self._work_origin
-            np.add(self._y_prev, self._dy0, out=origin)
-            np.copyto(origin, self._y0, where=self._levels)
-        else:
-            origin = self._y0
-        u_n, y_n, error_n = self._work_u_n, self._work_y_n, self._work_error_n
-        kernels.normalise(u, y, self._u0, origin, self._u_scale, self._y_scale, u_n, y_n)
+        u_n, y_n, error_n, origin = self._work_u_n, self._work_y_n, self._work_error_n, self._work_origin
+        kernels.normalise(u, y, self._u0, self._y0, self._y_prev, self._dy0, self._increments, self._u_scale,
+                          self._y_scale, u_n, y_n, origin)  # origin: y(k-1) + dy0 on the increments, else y0
         y_hat_n, sens_n = self._predict(u_n)
         guard = self._guard
         if kernels.rejected_outputs(y_n, y_hat_n, error_n, y, self._y_prev, self._y_scale, guard.max_output,

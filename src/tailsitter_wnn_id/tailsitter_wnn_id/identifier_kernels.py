@@ -45,11 +45,13 @@ def regular_inputs(u, y, y_prev, work):
 
 
 @_jit
-def normalise(u, y, u0, origin, u_scale, y_scale, u_n, y_n):
-    """u_n = (u - u0) / u_scale and y_n = (y - origin) / y_scale, into the given arrays."""
+def normalise(u, y, u0, y0, y_prev, dy0, increments, u_scale, y_scale, u_n, y_n, origin):
+    """origin = y_prev + dy0 on the ``increments`` (12,) bool outputs, y0 on the others;
+    u_n = (u - u0) / u_scale and y_n = (y - origin) / y_scale; all into the given arrays."""
     for i in range(u.shape[0]):
         u_n[i] = (u[i] - u0[i]) / u_scale[i]
     for i in range(y.shape[0]):
+        origin[i] = y_prev[i] + dy0[i] if increments[i] else y0[i]
         y_n[i] = (y[i] - origin[i]) / y_scale[i]
 
 
