@@ -72,7 +72,6 @@ class OnlineIdentifier(ABC):
         """``increments``: (12,) bool, outputs identified through their per-step change, in
         units of ``increment_scale`` (the output's unit per update)."""
         self._increments = np.zeros(N_OUTPUTS, bool) if increments is None else np.asarray(increments, bool)
-        self._any_increments = bool(self._increments.any())
         self._y_scale = np.where(self._increments, increment_scale, np.asarray(scaling.output_scale, dtype=float))
         self._u_scale = np.asarray(scaling.input_scale, dtype=float)
         self._sensitivity_scale = self._y_scale[:, None] / self._u_scale[None, :]
@@ -84,7 +83,7 @@ class OnlineIdentifier(ABC):
         self.theta = np.empty(0)
         # work arrays of the compiled steps (identifier_kernels), overwritten by every update
         self._work_u_n, self._work_y_n = np.empty(N_INPUTS), np.empty(N_OUTPUTS)
-        self._work_error_n = np.empty(N_OUTPUTS)
+        self._work_error_n, self._work_origin = np.empty(N_OUTPUTS), np.empty(N_OUTPUTS)
         self._work = np.empty(3)
         self._rejected = np.zeros(N_OUTPUTS, bool)  # the outputs the guard rejects
         self.reset()
@@ -116,8 +115,11 @@ class OnlineIdentifier(ABC):
 
     def update(self, u_prev, y) -> IdentifierOutput:
         """One online step with u(k-1) (4,) and y(k) (12,); returns the a-priori estimate."""
-        u = as_vector(u_prev, N_INPUTS, "u_prev")
-        y = as_vector(y, N_OUTPUTS, "y")
+        return self.update_checked(as_vector(u_prev, N_INPUTS, "u_prev"), as_vector(y, N_OUTPUTS, "y"))
+
+    def update_checked(self, u: np.ndarray, y: np.ndarray) -> IdentifierOutput:
+        """:meth:`update` of inputs already checked by ``as_vector`` (float arrays of shape
+        (4,) and (12,)): what a bank of identifiers calls, having checked them once for all."""
         if self._u0 is not None and kernels.regular_inputs(u, y, self._y_prev, self._work):
             self._last_u, self._last_y = u, y  # the last finite inputs
         else:
@@ -135,9 +137,9 @@ class OnlineIdentifier(ABC):
                 y[_ANGLES] = self._y_prev[_ANGLES] + wrap_to_pi(turn)
         if self.updates == 1:  # second sample: the operating point of the increments, y(1) - y(0)
             self._dy0 = np.where(self._increments, y - self._y_prev, 0.0)
-        origin = np.where(self._increments, self._y_prev + self._dy0, self._y0) if self._any_increments else self._y0
-        u_n, y_n, error_n = self._work_u_n, self._work_y_n, self._work_error_n
-        kernels.normalise(u, y, self._u0, origin, self._u_scale, self._y_scale, u_n, y_n)
+        u_n, y_n, error_n, origin = self._work_u_n, self._work_y_n, self._work_error_n, self._work_origin
+        kernels.normalise(u, y, self._u0, self._y0, self._y_prev, self._dy0, self._increments, self._u_scale,
+                          self._y_scale, u_n, y_n, origin)  # origin: y(k-1) + dy0 on the increments, else y0
         y_hat_n, sens_n = self._predict(u_n)
         guard = self._guard
         if kernels.rejected_outputs(y_n, y_hat_n, error_n, y, self._y_prev, self._y_scale, guard.max_output,
