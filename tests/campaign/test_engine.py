@@ -161,7 +161,7 @@ def test_cli_interrupt_keeps_the_finished_rows_and_resume_completes_the_same_tab
     """A 1-worker CLI campaign interrupted with Ctrl-C or SIGTERM exits 130 leaving whole rows;
     --resume on 2 workers flies only the rest, and the table equals the campaign flown in one go."""
     path = campaign_file(tmp_path, "interrupted", phases=["cruise"], seeds={"start": 0, "count": 12},
-                         sensor_noise=[True], overrides={"duration_s": 10.0})  # ~0.1 s a run: interruptible
+                         sensor_noise=[True], overrides={"duration_s": 40.0})  # ~0.3 s a run: interruptible
     reference = tmp_path / "reference"
     run_campaign(path, reference, cpus=ray_cpus)
 
