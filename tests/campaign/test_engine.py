@@ -148,6 +148,13 @@ def test_a_worker_that_dies_is_an_error_row(ray_cpus, tmp_path):
     assert "error" in verdicts and verdicts.count("error") == 1
 
 
+def _sigint_default() -> None:
+    """SIGINT at its default in the child, as a shell starts a foreground job: a suite started
+    in the background (``cmd &``, nohup) passes SIGINT ignored to its children, and a Python
+    that starts with SIGINT ignored keeps ignoring it."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _ctrl_c(proc: subprocess.Popen) -> None:
     os.killpg(proc.pid, signal.SIGINT)  # a terminal's Ctrl-C: the whole process group
 
@@ -161,14 +168,14 @@ def test_cli_interrupt_keeps_the_finished_rows_and_resume_completes_the_same_tab
     """A 1-worker CLI campaign interrupted with Ctrl-C or SIGTERM exits 130 leaving whole rows;
     --resume on 2 workers flies only the rest, and the table equals the campaign flown in one go."""
     path = campaign_file(tmp_path, "interrupted", phases=["cruise"], seeds={"start": 0, "count": 12},
-                         sensor_noise=[True], overrides={"duration_s": 40.0})  # ~0.3 s a run: interruptible
+                         sensor_noise=[True], overrides={"duration_s": 10.0})  # ~0.1 s a run: interruptible
     reference = tmp_path / "reference"
     run_campaign(path, reference, cpus=ray_cpus)
 
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "tailsitter_bringup.campaign", str(path), "--workers", "1",
                              "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=_sigint_default)
     try:
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and proc.poll() is None:
