@@ -1,7 +1,4 @@
 """Gain adaptation laws: what moves each channel's kp, ki, kd between two steps of eq 32.
-    and, with ``error_energy``, the design gains g_0 first take the error-energy step of
-    LyapunovLaw (leaking back to the gains set from outside), so that a design that leaves
-    larger errors than its dead zone is raised as well (config.CertaintyEquivalenceAdaptation).
 
 A law is a class that adapts the gains of the channels it was built for. Its one per-step
 call is
@@ -200,6 +197,10 @@ class CertaintyEquivalenceLaw:
         b_hat  projected onto sign(b_0) [|b_0| / ratio_max, |b_0| / ratio_min]
         r     += clip(|b_0| / |b_hat| - r, -rate, rate)
         g      = clip(r g_0, gain_min, gain_max)        for g in kp, ki, kd
+
+    and, with ``error_energy``, the design gains g_0 first take the error-energy step of
+    LyapunovLaw (leaking back to the gains set from outside), so that a design that leaves
+    larger errors than its dead zone is raised as well (config.CertaintyEquivalenceAdaptation).
 
     Each channel's loop gain is the product of its PID gains and the plant's control
     effectiveness b, the one-step response of the channel's sensitivity_output to its actuator;
