@@ -25,7 +25,7 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
-from .config import (Adaptation, CertaintyEquivalenceAdaptation, ErrorEnergy, FrozenAdaptation,
+from .config import (Adaptation, CertaintyEquivalenceAdaptation, ErrorEnergy, FrozenAdaptation, GainTriple,
                      LyapunovAdaptation, MitAdaptation)
 
 
@@ -86,6 +86,28 @@ def _error_energy_step(rates, scale2, dead_zone, leakage, anchor, g, gain_min, g
         g[c] = min(max(step, gain_min[c]), gain_max[c])
 
 
+def _set_error_energy_columns(out: np.ndarray, rates, error_scale, dead_zone, leakage) -> None:
+    """Fill ``out`` (n, 6), one row per law channel, with the columns _error_energy_step reads:
+    [rate kp, rate ki, rate kd, error_scale^2, dead_zone, leakage]."""
+    n = out.shape[0]
+    out[:, :3] = np.array(rates, dtype=float).reshape(n, 3)
+    out[:, 3] = np.square(np.array(error_scale, dtype=float).reshape(n))
+    out[:, 4] = np.array(dead_zone, dtype=float).reshape(n)
+    out[:, 5] = np.array(leakage, dtype=float).reshape(n)
+
+
+_NO_ERROR_ENERGY = ErrorEnergy(rates=GainTriple(kp=0.0, ki=0.0, kd=0.0), error_scale=1.0, leakage=0.0)
+"""The error-energy rule that leaves its gains where they are (a certainty-equivalence channel without one)."""
+
+
+def _error_energy_parameters(configs: Sequence[ErrorEnergy | None]):
+    """(rates, error_scale, dead_zone, leakage) lists of ``configs``; None: the rule with rates 0
+    (the gains it steps stay where they are)."""
+    configs = [c if c is not None else _NO_ERROR_ENERGY for c in configs]
+    return ([c.rates.as_tuple() for c in configs], [c.error_scale for c in configs],
+            [c.dead_zone for c in configs], [c.leakage for c in configs])
+
+
 @njit(cache=True, fastmath=False, error_model="numpy")
 def _lyapunov_update(channels, parameters, state, gains, gain_min, gain_max, e, unsaturated):
     """LyapunovLaw on the rows ``channels`` of ``gains``. Per law channel i: ``parameters[i]`` =
@@ -129,30 +151,18 @@ class LyapunovLaw:
         n = len(self.channels)
         # one array of parameters and one of state, so one compiled call takes few arguments
         self.parameters = np.empty((n, 6))  # [rate kp, rate ki, rate kd, error_scale^2, dead_zone, leakage]
-        self._set(rates, error_scale, dead_zone, leakage)
+        _set_error_energy_columns(self.parameters, rates, error_scale, dead_zone, leakage)
         # [anchor g_0 (3), the gains this law left at its last step (3)]; the anchor is set
         # from the gains at the first step
         self.state = np.full((n, 6), np.nan)
 
-    def _set(self, rates, error_scale, dead_zone, leakage) -> None:
-        n = len(self.channels)
-        self.parameters[:, :3] = np.array(rates, dtype=float).reshape(n, 3)
-        self.parameters[:, 3] = np.square(np.array(error_scale, dtype=float).reshape(n))
-        self.parameters[:, 4] = np.array(dead_zone, dtype=float).reshape(n)
-        self.parameters[:, 5] = np.array(leakage, dtype=float).reshape(n)
-
     @classmethod
     def from_config(cls, channels: Sequence[int], configs: Sequence[LyapunovAdaptation],
                     sensitivity_clip: float) -> "LyapunovLaw":
-        return cls(channels, *cls._parameters(configs))
-
-    @staticmethod
-    def _parameters(configs: Sequence[LyapunovAdaptation]):
-        return ([c.rates.as_tuple() for c in configs], [c.error_scale for c in configs],
-                [c.dead_zone for c in configs], [c.leakage for c in configs])
+        return cls(channels, *_error_energy_parameters(configs))
 
     def reconfigure(self, configs: Sequence[LyapunovAdaptation], sensitivity_clip: float) -> None:
-        self._set(*self._parameters(configs))
+        _set_error_energy_columns(self.parameters, *_error_energy_parameters(configs))
 
     def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated) -> None:
         _lyapunov_update(self.channels, self.parameters, self.state, gains, gain_min, gain_max, e, unsaturated)
@@ -238,10 +248,7 @@ class CertaintyEquivalenceLaw:
             self.parameters[:, column] = np.array(value, dtype=float).reshape(len(self.channels))
 
     def _set_error_energy(self, configs: Sequence[ErrorEnergy | None]) -> None:
-        energy = self.parameters[:, len(self.FIELDS):]  # [rates (3), error_scale^2, dead_zone, leakage]
-        for i, cfg in enumerate(configs):
-            energy[i] = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0) if cfg is None else \
-                (*cfg.rates.as_tuple(), cfg.error_scale ** 2, cfg.dead_zone, cfg.leakage)
+        _set_error_energy_columns(self.parameters[:, len(self.FIELDS):], *_error_energy_parameters(configs))
 
     @classmethod
     def from_config(cls, channels: Sequence[int], configs: Sequence[CertaintyEquivalenceAdaptation],
