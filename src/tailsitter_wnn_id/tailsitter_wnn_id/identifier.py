@@ -92,6 +92,7 @@ class OnlineIdentifier(ABC):
         """copy.deepcopy and pickle copy arrays one by one: re-make the parameter views."""
         self.__dict__.update(state)
         self._bind_views()
+        self._arguments = None
 
     # ----- public interface -------------------------------------------------------------
     def reset(self) -> None:
@@ -107,6 +108,7 @@ class OnlineIdentifier(ABC):
         self._dy0 = np.zeros(N_OUTPUTS)  # operating point of the increment outputs
         self._reset_model()
         self._good_theta = self.theta.copy()
+        self._arguments: tuple | None = None  # the update kernel's (:meth:`_kernel_arguments`)
 
     @property
     def counters(self) -> dict[str, int]:
@@ -119,7 +121,31 @@ class OnlineIdentifier(ABC):
 
     def update_checked(self, u: np.ndarray, y: np.ndarray) -> IdentifierOutput:
         """:meth:`update` of inputs already checked by ``as_vector`` (float arrays of shape
-        (4,) and (12,)): what a bank of identifiers calls, having checked them once for all."""
+        (4,) and (12,)): what a bank of identifiers calls, having checked them once for all.
+
+        From the third update on, the model's compiled ``update`` kernel does the regular case
+        in one call (:meth:`_regular_update`); inputs to screen or unwrap, and an estimate the
+        guard rejects, take the stepwise update (:meth:`_update_stepwise`), which computes the
+        same numbers call by call."""
+        if self.updates >= 2:  # the operating point is known (samples 0 and 1)
+            y_hat, error, sensitivity = np.empty(N_OUTPUTS), np.empty(N_OUTPUTS), np.empty((N_OUTPUTS, N_INPUTS))
+            snapshot = (self.updates + 1) % self._guard.snapshot_interval == 0
+            status = self._regular_update(u, y, snapshot, y_hat, error, sensitivity)
+            if status != kernels.IRREGULAR:
+                self._last_u, self._last_y = u, y  # the last finite inputs
+                self.updates += 1
+                if status & kernels.OUT_OF_BOUND:
+                    self._bound_parameters()
+                if status & kernels.WRAP:
+                    _wrap_in_place(y_hat[_ANGLES])
+                    _wrap_in_place(error[_ANGLES])
+                return IdentifierOutput(y_hat, error, sensitivity)
+        return self._update_stepwise(u, y)
+
+    def _update_stepwise(self, u: np.ndarray, y: np.ndarray) -> IdentifierOutput:
+        """The update call by call, with the rare branches: screening, the first two samples,
+        angle unwrapping, a guard trip, wrapping."""
+        self._arguments = None  # the arrays of the operating point may be new after this update
         if self._u0 is not None and kernels.regular_inputs(u, y, self._y_prev, self._work):
             self._last_u, self._last_y = u, y  # the last finite inputs
         else:
@@ -153,9 +179,7 @@ class OnlineIdentifier(ABC):
         self._advance(u_n, y_n, y_hat_n)
         self.updates += 1
         if not kernels.norm_within(self.theta, self._max_param_sq):
-            owners = self._owner[~(np.abs(self.theta) <= self._guard.max_param)]
-            if owners.size:
-                self._trip(np.arange(N_OUTPUTS) if (owners < 0).any() else np.unique(owners))
+            self._bound_parameters()
         elif self.updates % self._guard.snapshot_interval == 0:
             self._good_theta[:] = self.theta
         self._y_prev[:] = y  # the caller may reuse its buffer
@@ -177,6 +201,7 @@ class OnlineIdentifier(ABC):
                 raise ValueError(f"{field}: cannot change in flight (live: {', '.join(self.LIVE_FIELDS)})")
         self.config = config
         self._retuned()
+        self._arguments = None
 
     def _retuned(self) -> None:
         """Refresh whatever was derived from a live field of ``self.config``."""
@@ -194,6 +219,24 @@ class OnlineIdentifier(ABC):
                 value = np.where(finite, value, last)
         setattr(self, last_attr, value)
         return value
+
+    def _bound_parameters(self) -> None:
+        """The parameters' norm is above the guard's bound: trip the outputs that own a parameter
+        beyond max_param (all of them for a shared one), if any."""
+        owners = self._owner[~(np.abs(self.theta) <= self._guard.max_param)]
+        if owners.size:
+            self._trip(np.arange(N_OUTPUTS) if (owners < 0).any() else np.unique(owners))
+
+    def _kernel_arguments(self) -> tuple:
+        """The arguments of the model's ``update`` kernel after (u, y, snapshot) and the model's
+        own per-call ones, up to the model's arrays (``identifier_kernels``: prepare, the guard's
+        test, finish). Made once and kept in ``self._arguments`` (about 0.7 us of attribute reads
+        a step otherwise) until reset, retune, copy or a stepwise update, which may replace an array."""
+        guard = self._guard
+        return (self._u0, self._y0, self._y_prev, self._dy0, self._increments, self._u_scale, self._y_scale,
+                self._work_u_n, self._work_y_n, self._work_origin, self._work, self._work_error_n,
+                guard.max_output, guard.max_error, self._max_output_sq, self._max_error_sq, self._rejected,
+                self.theta, self._max_param_sq, self._good_theta, self._sensitivity_scale)
 
     def _trip(self, outputs: np.ndarray) -> None:
         """Divergence guard: restore the last good parameters of ``outputs`` (and the shared
@@ -227,6 +270,13 @@ class OnlineIdentifier(ABC):
     @abstractmethod
     def _advance(self, u_n: np.ndarray, y_n: np.ndarray, y_hat_n: np.ndarray) -> None:
         """Shift the histories by one step."""
+
+    @abstractmethod
+    def _regular_update(self, u: np.ndarray, y: np.ndarray, snapshot: bool, y_hat: np.ndarray, error: np.ndarray,
+                        sensitivity: np.ndarray) -> int:
+        """The model's compiled ``update`` kernel with :meth:`_kernel_arguments` (kept in
+        ``self._arguments``) and the model's state: the whole update into y_hat, error and
+        sensitivity, or ``identifier_kernels.IRREGULAR`` with nothing kept."""
 
     @abstractmethod
     def _restart_recursion(self, outputs: np.ndarray) -> None:

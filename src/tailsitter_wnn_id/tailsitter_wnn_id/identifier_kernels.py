@@ -7,6 +7,16 @@ no wrapping) and the guard's per-output test, and they tell ``OnlineIdentifier.u
 when a rare, numpy-written branch is needed (screening, unwrapping, a trip, wrapping). No fastmath
 (IEEE-exact); every dot product of a fast test goes through ``np.dot`` (the BLAS routine
 numpy's ``@`` calls), so the tests decide exactly as the numpy expressions did.
+
+:func:`prepare` and :func:`finish` are the parts of a regular update before and after the
+model: each model's ``update`` kernel (``rls_kernels``, ``wnn_kernels``) is prepare, the
+model's predict, the guard's test, the model's learn and advance, finish, in one compiled call
+(a call costs about 0.05 us plus 0.06 us per array argument, so the update's eight to ten
+calls cost more than their arithmetic). Its status: :data:`IRREGULAR` (inputs to screen or
+unwrap, or an output the guard rejects: nothing is kept, ``OnlineIdentifier`` runs the
+stepwise update), else the bits :data:`OUT_OF_BOUND` and :data:`WRAP`. numba keys a cache
+file by the caller's file only: after editing a kernel here, delete the
+``__pycache__/*.nbi`` of ``rls_kernels`` and ``wnn_kernels``.
 """
 from __future__ import annotations
 
@@ -16,6 +26,10 @@ import numpy as np
 from numba import njit
 
 _jit = njit(cache=True, fastmath=False, error_model="numpy")
+
+IRREGULAR = -1  # status of an update kernel: the stepwise update is needed (nothing kept)
+OUT_OF_BOUND = 1  # status bit: the parameters left the guard's norm bound (the caller trips)
+WRAP = 2  # status bit: an angle of y_hat or of the error needs wrapping (the caller wraps)
 
 _PI_SQUARED = math.pi**2
 _ANGLE0 = 9  # phi theta psi are y12[9:12] (identifier.ANGLES)
@@ -97,3 +111,33 @@ def physical_output(origin, y_scale, y_hat_n, y, sensitivity_n, sensitivity_scal
         for j in range(q):
             sensitivity[i, j] = sensitivity_n[i, j] * sensitivity_scale[i, j]
     return _angles_within_pi(y_hat, work) and _angles_within_pi(error, work)
+
+
+@_jit
+def prepare(u, y, u0, y0, y_prev, dy0, increments, u_scale, y_scale, u_n, y_n, origin, work):
+    """:func:`regular_inputs`, then :func:`normalise` into u_n, y_n and origin; False (nothing
+    normalised) when the inputs are not regular."""
+    if not regular_inputs(u, y, y_prev, work):
+        return False
+    normalise(u, y, u0, y0, y_prev, dy0, increments, u_scale, y_scale, u_n, y_n, origin)
+    return True
+
+
+@_jit
+def finish(theta, max_param_sq, good_theta, snapshot, y, y_prev, origin, y_scale, y_hat_n, sensitivity_n,
+           sensitivity_scale, y_hat, error, sensitivity, work):
+    """After the model learnt: the parameter-norm test (within it and ``snapshot``: theta copied
+    into good_theta), y_prev = y, :func:`physical_output`; returns the status bits
+    :data:`OUT_OF_BOUND` and :data:`WRAP` (0: nothing left to do)."""
+    status = 0
+    if not norm_within(theta, max_param_sq):
+        status |= OUT_OF_BOUND
+    elif snapshot:
+        for i in range(theta.shape[0]):
+            good_theta[i] = theta[i]
+    for i in range(y.shape[0]):
+        y_prev[i] = y[i]
+    if not physical_output(origin, y_scale, y_hat_n, y, sensitivity_n, sensitivity_scale, y_hat, error, sensitivity,
+                           work):
+        status |= WRAP
+    return status

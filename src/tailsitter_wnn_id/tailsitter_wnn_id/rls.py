@@ -10,7 +10,8 @@ In normalised units, with the regressor shared by all 12 outputs
 
 Because phi is common to every output, one covariance P serves all of them and one update
 costs a few matrix-vector products. The sensitivity d y_hat / d u(k-1) is the block of Theta
-that multiplies u(k-1). The arithmetic of one update is in the compiled ``rls_kernels``.
+that multiplies u(k-1). The arithmetic of one update is in the compiled ``rls_kernels`` (its
+``update``: the whole regular update in one call).
 """
 from __future__ import annotations
 
@@ -66,6 +67,15 @@ class RLSIdentifier(OnlineIdentifier):
 
     def _advance(self, u_n: np.ndarray, y_n: np.ndarray, y_hat_n: np.ndarray) -> None:
         kernels.advance(self._phi, y_n, self._n_y, N_INPUTS)
+
+    def _regular_update(self, u, y, snapshot, y_hat, error, sensitivity) -> int:
+        arguments = self._arguments
+        if arguments is None:
+            cfg = self.config
+            arguments = self._arguments = (*self._kernel_arguments(), self._phi, self.Theta, self.P, self._n_y,
+                                           cfg.forgetting, cfg.max_trace, self._P_phi, self._y_hat_n,
+                                           self._sensitivity_n)
+        return kernels.update(u, y, snapshot, *arguments, y_hat, error, sensitivity)
 
     def _restart_recursion(self, outputs: np.ndarray) -> None:
         """The ARX regressor holds measured outputs only: nothing to restart."""

@@ -6,12 +6,14 @@ compiled (``cache=True``, no fastmath: IEEE-exact, reproducible). They work in p
 identifier's preallocated arrays and allocate nothing. The matrix-vector products go through
 ``np.dot`` (the same BLAS routines numpy's ``@`` calls) and the trace is summed in numpy's
 pairwise order, so the results are bit-identical to the numpy formulas of the docstring of
-``rls.py``.
+``rls.py``. :func:`update` is a whole regular update in one call (``identifier_kernels``).
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
+
+from . import identifier_kernels as common
 
 _jit = njit(cache=True, fastmath=False, error_model="numpy")
 
@@ -60,6 +62,26 @@ def advance(phi, y_n, n_y, n_in):
         phi[j] = y_n[j]
     for j in range(phi.shape[0] - 2, n_y + n_in - 1, -1):
         phi[j] = phi[j - n_in]
+
+
+@_jit
+def update(u, y, snapshot, u0, y0, y_prev, dy0, increments, u_scale, y_scale, u_n, y_n, origin, work, error_n,
+           max_output, max_error, max_output_sq, max_error_sq, rejected, theta, max_param_sq, good_theta,
+           sensitivity_scale, phi, Theta, P, n_y, forgetting, max_trace, P_phi, y_hat_n, sensitivity_n,
+           y_hat, error, sensitivity):
+    """One regular update (``identifier_kernels``: prepare, :func:`predict`, the guard's test,
+    :func:`learn`, :func:`advance`, finish) into y_hat (12,), error (12,) and sensitivity
+    (12, 4); returns its status (``identifier_kernels.IRREGULAR`` or the status bits)."""
+    if not common.prepare(u, y, u0, y0, y_prev, dy0, increments, u_scale, y_scale, u_n, y_n, origin, work):
+        return common.IRREGULAR
+    predict(phi, Theta, u_n, n_y, y_hat_n, sensitivity_n)
+    if common.rejected_outputs(y_n, y_hat_n, error_n, y, y_prev, y_scale, max_output, max_error, max_output_sq,
+                               max_error_sq, rejected):
+        return common.IRREGULAR
+    learn(P, Theta, phi, error_n, forgetting, max_trace, P_phi)
+    advance(phi, y_n, n_y, u_n.shape[0])
+    return common.finish(theta, max_param_sq, good_theta, snapshot, y, y_prev, origin, y_scale, y_hat_n,
+                         sensitivity_n, sensitivity_scale, y_hat, error, sensitivity, work)
 
 
 @_jit

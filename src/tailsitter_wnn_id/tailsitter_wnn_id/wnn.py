@@ -12,7 +12,8 @@ with m = 1..M, j = 1..N, u_q = u_q(k-1) the newest applied command, s the wavele
 (y_hat for the paper's parallel model, measured y for the series-parallel variant) and v the
 persistent signal. The LMS of eqs 22-31 descends E_i = e_i^2 / 2 with e_i = y_i - y_hat_i
 (eq 24), each parameter group with its own rate. This class holds the state and the
-configuration; the arithmetic of one update is in the compiled ``wnn_kernels``.
+configuration; the arithmetic of one update is in the compiled ``wnn_kernels`` (its ``update``:
+the whole regular update in one call).
 """
 from __future__ import annotations
 
@@ -23,6 +24,7 @@ from tailsitter_sim.frames import STATE_NAMES
 from .config import N_INPUTS, N_OUTPUTS, WNNConfig
 from . import wnn_kernels as kernels
 from .identifier import OnlineIdentifier
+from .identifier_kernels import IRREGULAR
 
 
 class WNNIdentifier(OnlineIdentifier):
@@ -123,8 +125,8 @@ class WNNIdentifier(OnlineIdentifier):
 
     def _learn(self, error_n: np.ndarray) -> None:
         cfg, rem = self.config, self.config.remedies
-        if rem.error_filter_alpha > 0.0:
-            self._e_filtered = rem.error_filter_alpha * self._e_filtered + (1.0 - rem.error_filter_alpha) * error_n
+        if rem.error_filter_alpha > 0.0:  # in place: the update kernel's arguments hold this array
+            self._e_filtered[:] = rem.error_filter_alpha * self._e_filtered + (1.0 - rem.error_filter_alpha) * error_n
             error_n = self._e_filtered
         self.gradients()
         factor = 1.0
@@ -145,6 +147,24 @@ class WNNIdentifier(OnlineIdentifier):
         kernels.advance(self._source, self._fed_back, self._last_y_n, y_n,
                         y_hat_n if cfg.feedback == "estimate" else y_n, cfg.persistent_signal, time_lags,
                         self._k * cfg.dt_s)
+
+    def _regular_update(self, u, y, snapshot, y_hat, error, sensitivity) -> int:
+        """``wnn_kernels.update``: the steps of :meth:`_predict`, :meth:`_learn` and
+        :meth:`_advance` in one compiled call."""
+        arguments = self._arguments
+        if arguments is None:
+            cfg, rem = self.config, self.config.remedies
+            time_lags = self._time_lags if cfg.wavelet_argument == "time" else self._no_time_lags
+            arguments = self._arguments = (
+                *self._kernel_arguments(), self._rows, self._grad_rows, self._basis, self._source, self._fed_back,
+                cfg.morlet_omega, cfg.n_wavelets, cfg.forward_taps, cfg.feedback_taps, self._row_rates,
+                self._e_filtered, rem.error_filter_alpha, rem.rate_ramp_s, rem.rate_ramp_start, cfg.dt_s,
+                rem.normalized, rem.epsilon, rem.stability_limit, rem.max_step, cfg.a_min, rem.decay, self._theta0,
+                self._last_y_n, cfg.persistent_signal, time_lags, cfg.feedback == "estimate")
+        status = kernels.update(u, y, snapshot, self._k, *arguments, y_hat, error, sensitivity)
+        if status != IRREGULAR:
+            self._k += 1
+        return status
 
     def _restart_recursion(self, outputs: np.ndarray) -> None:
         self._fed_back[outputs] = self.config.persistent_signal * self._last_y_n[outputs, None]

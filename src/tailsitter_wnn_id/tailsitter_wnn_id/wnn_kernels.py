@@ -5,6 +5,7 @@ costs ~45 calls of per-call overhead, so its steps below (and the history shift)
 with numba (``cache=True``, no fastmath: IEEE-exact, reproducible). ``T`` and ``G`` are the
 (12, 3L + 4M + N) parameter and gradient rows [w | a | b | c (4 x M) | d] of ``wnn.py``;
 ``basis`` (12, 3, L, M) holds, per output and tap, [h, -h' tau, -h'] for the gradients.
+:func:`update` is a whole regular update in one call (``identifier_kernels``).
 """
 from __future__ import annotations
 
@@ -12,6 +13,8 @@ import math
 
 import numpy as np
 from numba import njit
+
+from . import identifier_kernels as common
 
 _jit = njit(cache=True, fastmath=False, error_model="numpy")
 
@@ -137,3 +140,41 @@ def advance(source, fed_back, last_y_n, y_n, fed_back_output, persistent_signal,
             fed_back[i, j] = fed_back[i, j - 1]
         fed_back[i, 0] = persistent_signal * fed_back_output[i]
         last_y_n[i] = y_n[i]
+
+
+@_jit
+def update(u, y, snapshot, k, u0, y0, y_prev, dy0, increments, u_scale, y_scale, u_n, y_n, origin, work, error_n,
+           max_output, max_error, max_output_sq, max_error_sq, rejected, theta, max_param_sq, good_theta,
+           sensitivity_scale, T, G, basis, source, fed_back, omega, L, M, N, rates, e_filtered, error_filter_alpha,
+           rate_ramp_s, rate_ramp_start, dt, normalized, epsilon, stability_limit, max_step, a_min, decay, theta0,
+           last_y_n, persistent_signal, time_lags, feedback_estimate, y_hat, error, sensitivity):
+    """One regular update k -> k + 1 (``identifier_kernels``: prepare, :func:`predict`, the
+    guard's test, the learning of ``WNNIdentifier._learn`` (error filter, rate ramp,
+    :func:`wavelet_gradients`, :func:`lms_step`, decay towards theta0), :func:`advance`,
+    finish) into y_hat (12,), error (12,) and sensitivity (12, 4); returns its status
+    (``identifier_kernels.IRREGULAR`` or the status bits). ``feedback_estimate``: the fed-back
+    output is the estimate (else the measurement)."""
+    if not common.prepare(u, y, u0, y0, y_prev, dy0, increments, u_scale, y_scale, u_n, y_n, origin, work):
+        return common.IRREGULAR
+    y_hat_n, sensitivity_n = predict(T, G, basis, source, fed_back, u_n, omega, L, M, N)
+    if common.rejected_outputs(y_n, y_hat_n, error_n, y, y_prev, y_scale, max_output, max_error, max_output_sq,
+                               max_error_sq, rejected):
+        return common.IRREGULAR
+    learnt_error = error_n
+    if error_filter_alpha > 0.0:
+        for i in range(e_filtered.shape[0]):
+            e_filtered[i] = error_filter_alpha * e_filtered[i] + (1.0 - error_filter_alpha) * error_n[i]
+        learnt_error = e_filtered
+    wavelet_gradients(T, G, basis, u_n, L, M)
+    factor = 1.0
+    if rate_ramp_s > 0.0:
+        progress = min(1.0, k * dt / rate_ramp_s)
+        factor = rate_ramp_start + (1.0 - rate_ramp_start) * progress
+    lms_step(T, G, rates, learnt_error, factor, normalized, epsilon, stability_limit, max_step, a_min, L)
+    if decay > 0.0:
+        for i in range(theta.shape[0]):
+            theta[i] -= decay * (theta[i] - theta0[i])
+    advance(source, fed_back, last_y_n, y_n, y_hat_n if feedback_estimate else y_n, persistent_signal, time_lags,
+            (k + 1) * dt)
+    return common.finish(theta, max_param_sq, good_theta, snapshot, y, y_prev, origin, y_scale, y_hat_n,
+                         sensitivity_n, sensitivity_scale, y_hat, error, sensitivity, work)
