@@ -4,7 +4,7 @@ import math
 import numpy as np
 
 from tailsitter_sim import Plant, stepping
-from tailsitter_sim.frames import quaternion_multiply
+from tailsitter_sim.frames import quaternion_multiply, rotation_body_to_ned
 
 
 def _quaternion_from_rotation_vector(rv) -> np.ndarray:
@@ -53,3 +53,19 @@ def test_noisy_measurements_match_numpy_for_large_tiny_and_zero_attitude_noise()
             assert gyro.tobytes() == expected[10:13].tobytes()
             assert accel_m.tobytes() == (accel + sigma_state[4] * n[12:15]).tobytes()
             assert air_m.tobytes() == (air + sigma_air * n_air).tobytes()
+
+
+def test_down_force_is_numpys_rotated_force_bit_for_bit():
+    """The ground's hold test in ``advance``: (R(e) @ f)[2] as numpy's dgemv rounds it, near the
+    upright attitude of a tail-sitter on the ground and at random ones."""
+    plant = Plant("vbat")
+    rng = np.random.default_rng(1)
+    for k in range(2000):
+        x = np.zeros(13)
+        e = rng.standard_normal(4) if k % 2 else np.array([0.7071, 0.0, 0.7071, 0.0]) + 1e-3 * rng.standard_normal(4)
+        x[6:10] = e / np.linalg.norm(e)
+        x[3:6], x[10:13] = rng.normal(0.0, 0.5, 3), rng.normal(0.0, 0.2, 3)
+        delta = np.array([rng.uniform(-0.4, 0.4), rng.uniform(-0.4, 0.4), rng.uniform(0.0, 1.0), rng.uniform(-0.4, 0.4)])
+        air_ned = rng.normal(0.0, 3.0, 3)
+        expected = (rotation_body_to_ned(x[6:10]) @ plant.forces_moments(x, delta, air_ned)[:3])[2]
+        assert stepping.down_force(x, delta, air_ned, plant.params) == expected

@@ -91,12 +91,18 @@ def _euler(e0, e1, e2, e3):
 
 def rotation_body_to_ned(e) -> np.ndarray:
     """3x3 rotation R with v_ned = R @ v_body for the unit quaternion e (B&M appendix B)."""
-    e0, e1, e2, e3 = _floats(e)
-    return np.array([
-        [e1 * e1 + e0 * e0 - e2 * e2 - e3 * e3, 2 * (e1 * e2 - e3 * e0), 2 * (e1 * e3 + e2 * e0)],
-        [2 * (e1 * e2 + e3 * e0), e2 * e2 + e0 * e0 - e1 * e1 - e3 * e3, 2 * (e2 * e3 - e1 * e0)],
-        [2 * (e1 * e3 - e2 * e0), 2 * (e2 * e3 + e1 * e0), e3 * e3 + e0 * e0 - e1 * e1 - e2 * e2],
-    ])
+    return np.array(rotation_rows(*_floats(e)))
+
+
+@register_jitable
+def rotation_rows(e0, e1, e2, e3):
+    """The rows of :func:`rotation_body_to_ned`'s R as three 3-tuples, from the quaternion's
+    elements (also callable from compiled code: ``register_jitable``)."""
+    return (
+        (e1 * e1 + e0 * e0 - e2 * e2 - e3 * e3, 2 * (e1 * e2 - e3 * e0), 2 * (e1 * e3 + e2 * e0)),
+        (2 * (e1 * e2 + e3 * e0), e2 * e2 + e0 * e0 - e1 * e1 - e3 * e3, 2 * (e2 * e3 - e1 * e0)),
+        (2 * (e1 * e3 - e2 * e0), 2 * (e2 * e3 + e1 * e0), e3 * e3 + e0 * e0 - e1 * e1 - e2 * e2),
+    )
 
 
 @register_jitable

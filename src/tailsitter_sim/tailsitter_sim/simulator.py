@@ -222,7 +222,8 @@ class Simulator:
         The faults due at this step boundary act first (a ``fault`` event each), so this
         step's command already meets a stuck input.
 
-        Substeps in the air (lag, RK4) run in the compiled ``stepping.advance``; ground contact here.
+        Substeps (lag, RK4, standing on the ground) run in the compiled ``stepping.advance``; lift-off
+        and ground contact here.
         """
         cmd = as_vector(command, 4, "command")
         events: list[Event] = []
@@ -277,7 +278,7 @@ class Simulator:
         self._air_ned = self._wind_ned + self.gust_ned
 
     def _advance(self) -> list[Event]:
-        """The substeps of this step: in the air compiled (``stepping.advance``), on the ground here."""
+        """The substeps of this step, compiled (``stepping.advance``); lift-off and ground contact here."""
         events: list[Event] = []
         i = 0
         while i < self._substeps:
@@ -287,8 +288,8 @@ class Simulator:
             if status == stepping.DONE:
                 break
             t_sub = (self.step_count + (i + 1) / self._substeps) / self.config.rate_hz
-            if status == stepping.ON_GROUND:
-                events.extend(self._ground_substep(t_sub))
+            if status == stepping.LIFTOFF:
+                events.extend(self._lift_off(t_sub))
             else:  # CONTACT: self.x13 is the substep's result, at or below pd = 0
                 events.append(self._touch_ground(t_sub, self.x13))
             if self.crashed:
@@ -296,12 +297,10 @@ class Simulator:
             i += 1
         return events
 
-    def _ground_substep(self, t_sub: float) -> list[Event]:
-        """A substep standing on the ground (delta already lagged): held, or lift-off and one RK4 step."""
-        fm = self.plant.forces_moments(self.x13, self.delta, self._air_ned)
-        f_down = (rotation_body_to_ned(self.x13[QUATERNION]) @ fm[:3])[2]
-        if f_down >= 0:
-            return []  # the ground holds the vehicle: no sinking, sliding or turning
+    def _lift_off(self, t_sub: float) -> list[Event]:
+        """A substep that starts on the ground with a net upward force (delta already lagged):
+        lift-off and one RK4 step."""
+        f_down = stepping.down_force(self.x13, self.delta, self._air_ned, self._params)
         self.on_ground = False
         events = [Event(t_sub, "liftoff", f"net upward force {-f_down:.3f} N", {"net_up_force": float(-f_down)})]
         x_next = self.plant.rk4_step(self.x13, self.delta, self.substep_dt, self._air_ned)

@@ -15,11 +15,12 @@ import math
 import numpy as np
 
 from .dynamics import air_data, forces_moments_into, ned_to_body, rk4_step
+from .frames import rotation_rows
 from .jit import exact_jit
 from .params import GRAVITY, MASS
 
 # why ``advance`` returned (Simulator then handles the substep with numpy, see ``advance``)
-DONE, ON_GROUND, CONTACT = 0, 1, 2
+DONE, LIFTOFF, CONTACT = 0, 1, 2
 
 
 @exact_jit
@@ -43,12 +44,14 @@ def advance(x, delta, command, lag_gain, air_ned, P, dt, first, substeps, ground
     """Substeps ``first``..``substeps``-1 of one output period in the air, dt (s) each.
 
     Per substep: the first-order lag delta + lag_gain (command - delta) (zero-order hold,
-    exact), then one RK4 step with delta and the air velocity held. Returns (x13, delta, i,
-    status), x13 and delta new arrays: DONE after the last substep (i = substeps); ON_GROUND
-    at substep i when the vehicle stands on the ground (delta lagged, x13 not stepped); CONTACT
-    when substep i's RK4 step reached pd >= 0 (x13 is that step's result). The caller resolves
-    those two with ``Simulator``'s numpy code, whose R @ v products round as OpenBLAS's dgemv
-    does (not as a sequential sum), and resumes at i + 1.
+    exact), then one RK4 step with delta and the air velocity held; standing on the ground
+    (``on_ground``), the substep holds x13 while the ground carries the vehicle
+    (:func:`down_force` >= 0). Returns (x13, delta, i, status), delta a new array: DONE after
+    the last substep (i = substeps); LIFTOFF at substep i when the vehicle standing on the
+    ground is pulled up (delta lagged, x13 not stepped); CONTACT when substep i's RK4 step
+    reached pd >= 0 (x13 is that step's result). The caller resolves those two with
+    ``Simulator``'s numpy code, whose R @ v products round as OpenBLAS's dgemv does (not as a
+    sequential sum), and resumes at i + 1.
     """
     zero3 = np.zeros(3)
     for i in range(first, substeps):
@@ -57,12 +60,29 @@ def advance(x, delta, command, lag_gain, air_ned, P, dt, first, substeps, ground
             new_delta[j] = delta[j] + lag_gain[j] * (command[j] - delta[j])
         delta = new_delta
         if on_ground:
-            return x, delta, i, ON_GROUND
+            if down_force(x, delta, air_ned, P) >= 0:
+                continue  # the ground holds the vehicle: no sinking, sliding or turning
+            return x, delta, i, LIFTOFF
         x_next = rk4_step(x, delta, air_ned, zero3, P, dt)
         if ground_contact and x_next[2] >= 0:
             return x_next, delta, i, CONTACT
         x = x_next
     return x, delta, substeps, DONE
+
+
+@exact_jit
+def down_force(x, delta, air_ned, P):
+    """The down (NED) component of the total force on the body (N): R(e) [fx fy fz] of
+    ``forces_moments_into``, the product through ``np.dot``, the dgemv of numpy's R @ f (bit for
+    bit; a sequential sum rounds otherwise)."""
+    fm = np.empty(6)
+    forces_moments_into(fm, x, delta, air_ned, np.zeros(3), P)
+    rows = rotation_rows(x[6], x[7], x[8], x[9])
+    R = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            R[i, j] = rows[i][j]
+    return np.dot(R, fm[:3])[2]
 
 
 @exact_jit
