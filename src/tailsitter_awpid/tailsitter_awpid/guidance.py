@@ -172,13 +172,13 @@ class HoverGuidance:
         (``wind_lean``, rad); hover alone keeps the limit."""
         return limit
 
-    def _wind_lean_limit(self, accel_ne: tuple[float, float]) -> float:
+    def _wind_lean_limit(self, wind_lean: float) -> float:
         """Lean limit (rad) before the touchdown rule: outer.max_tilt_rad, or with ``outer.wind``
-        the lean the wind's acceleration needs plus the margin, within [max_tilt_rad, max_lean_rad]."""
+        the lean the wind's acceleration needs (``wind_lean``, rad) plus the margin, within
+        [max_tilt_rad, max_lean_rad]."""
         outer = self.cfg.outer
         if outer.wind is None:
             return outer.max_tilt_rad
-        wind_lean = math.atan(math.hypot(*accel_ne) / self.gravity)
         return min(outer.wind.max_lean_rad, max(outer.max_tilt_rad, wind_lean + outer.wind.lean_margin_rad))
 
     def _move_hold(self) -> None:
@@ -209,7 +209,7 @@ class HoverGuidance:
         self._touch_ground(h)
         share = outer.wind.feedforward if outer.wind is not None else 0.0
         feedforward = (-share * a_w[0], -share * a_w[1])
-        tilt = self._lean_limit(h, self._wind_lean_limit(a_w), wind_lean)
+        tilt = self._lean_limit(h, self._wind_lean_limit(wind_lean), wind_lean)
         demand = hover_demand(self.position_gains, self.gravity, p_err, v_err, tilt, feedforward)
         if outer.heading_rate_rps > 0.0:
             self._steer(steer_heading(self.heading, demand, outer.heading_steer_accel_mps2,
