@@ -74,8 +74,8 @@ class Recorder:
         self.channels = np.array([0])
         self.calls = []
 
-    def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated):
-        self.calls.append((e[0], e1[0], e2[0], s[0], bool(unsaturated[0])))
+    def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated, alpha_margin):
+        self.calls.append((e[0], e1[0], e2[0], s[0], bool(unsaturated[0]), alpha_margin))
         gains[0, 0] = len(self.calls)
 
 
@@ -83,10 +83,11 @@ def test_a_law_gets_the_error_history_sensitivity_and_saturation_flag_before_eq3
     law = Recorder()
     pid = AdaptiveIncrementalPID(gains=[(0.0, 1.0, 0.0)], gain_min=[(-10, -10, -10)], gain_max=[(10, 10, 10)],
                                  u_min=[-1.0], u_max=[1.0], u_initial=[0.0], laws=[law])
-    outputs = [pid.step(np.array([e]), np.array([s]))[0] for e, s in ((0.5, 7.0), (0.75, 8.0), (-0.25, 9.0))]
-    assert law.calls == [(0.5, 0.5, 0.5, 7.0, True),     # the history starts at e(0); u(-1) = 0
-                         (0.75, 0.5, 0.5, 8.0, True),    # u(0) = 0.5, inside [-1, 1]
-                         (-0.25, 0.75, 0.5, 9.0, False)]  # u(1) on the upper limit
+    outputs = [pid.step(np.array([e]), np.array([s]), alpha_margin=m)[0]
+               for e, s, m in ((0.5, 7.0, np.inf), (0.75, 8.0, 0.03), (-0.25, 9.0, -0.01))]
+    assert law.calls == [(0.5, 0.5, 0.5, 7.0, True, np.inf),     # the history starts at e(0); u(-1) = 0
+                         (0.75, 0.5, 0.5, 8.0, True, 0.03),      # u(0) = 0.5, inside [-1, 1]
+                         (-0.25, 0.75, 0.5, 9.0, False, -0.01)]  # u(1) on the upper limit
     # the law's kp acts on the same step: u(0) = 0 + 1 * 0 + 1 * 0.5, u(1) = clip(0.5 + 2 * 0.25 + 0.75)
     assert outputs[:2] == [0.5, 1.0]
     pid.step(np.array([0.0]), np.array([0.0]), adapt=False)

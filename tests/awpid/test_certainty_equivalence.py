@@ -7,7 +7,7 @@ import pytest
 from pydantic import ValidationError
 
 from tailsitter_awpid.adaptation import CertaintyEquivalenceLaw
-from tailsitter_awpid.config import CertaintyEquivalenceAdaptation, ErrorEnergy
+from tailsitter_awpid.config import CertaintyEquivalenceAdaptation, ErrorEnergy, StallGuard
 from tailsitter_awpid.pid import AdaptiveIncrementalPID
 
 BOUNDS = (np.array([[-10.0, -10.0, -10.0]]), np.array([[10.0, 10.0, 10.0]]))
@@ -17,12 +17,13 @@ def law(b0=-0.7, smoothing=0.05, dead_zone=0.01, warmup=0, ratio_min=0.5, ratio_
     return CertaintyEquivalenceLaw([0], [b0], [smoothing], [dead_zone], [warmup], [ratio_min], [ratio_max], [rate])
 
 
-def steps(ce, gains, s, e=0.1, n=1, unsaturated=True):
-    """Gains after ``n`` updates with sensitivity ``s`` and error ``e`` (a one-channel bank)."""
+def steps(ce, gains, s, e=0.1, n=1, unsaturated=True, alpha_margin=np.inf):
+    """Gains after ``n`` updates with sensitivity ``s``, error ``e`` and the guidance's alpha
+    margin (rad) (a one-channel bank)."""
     flag = np.array([unsaturated])
     zero = np.zeros(1)
     for _ in range(n):
-        ce.update(gains, *BOUNDS, np.array([e]), zero, zero, np.array([s]), flag)
+        ce.update(gains, *BOUNDS, np.array([e]), zero, zero, np.array([s]), flag, alpha_margin)
     return gains
 
 
@@ -117,11 +118,11 @@ def test_parameters_change_in_flight_and_the_ratio_carries_on():
     np.testing.assert_allclose(gains[0, 0], -2.0 * 1.2, rtol=1e-6)
 
 
-def energy_law(rate_kp=0.02, dead_zone=0.01, leakage=0.002, **kwargs):
+def energy_law(rate_kp=0.02, dead_zone=0.01, leakage=0.002, stall_guard=None, **kwargs):
     """``law(**kwargs)`` with the design gains adapting by error energy (ErrorEnergy)."""
     ce = law(**kwargs)
     ce._set_error_energy([ErrorEnergy(rates={"kp": rate_kp, "ki": rate_kp / 100, "kd": 0.0}, error_scale=0.05,
-                                      dead_zone=dead_zone, leakage=leakage)])
+                                      dead_zone=dead_zone, leakage=leakage, stall_guard=stall_guard)])
     return ce
 
 
@@ -160,3 +161,45 @@ def test_on_a_detuned_start_the_error_energy_wins_back_the_tuned_loop():
     assert frozen > 1.2 * tuned  # half the gains cost tracking ...
     assert plain > frozen - 0.1 * (frozen - tuned)  # ... certainty equivalence alone keeps them (b_hat = b_0) ...
     assert adaptive < frozen - 0.5 * (frozen - tuned) and gains[0] < -1.5  # ... error energy wins back half
+
+
+GUARD = StallGuard(margin_rad=0.07, smoothing=0.01, warmup_samples=300)
+
+
+def test_the_stall_guard_holds_the_error_energy_near_the_stall_limiter_and_lets_it_leak():
+    start = np.array([[-1.0, -0.01, 0.0]])
+    far = steps(energy_law(stall_guard=GUARD), start.copy(), s=-0.7, e=0.1, n=600, alpha_margin=0.10)
+    assert far[0, 0] < -1.5  # a wing 0.10 rad below the limiter: raised as without a guard, after the warm-up
+    near = steps(energy_law(stall_guard=GUARD), start.copy(), s=-0.7, e=0.1, n=600, alpha_margin=0.045)
+    assert near.tolist() == start.tolist()  # a heavy wing 0.045 rad below it: held
+    warm = steps(energy_law(stall_guard=GUARD), start.copy(), s=-0.7, e=0.1, n=300, alpha_margin=0.10)
+    assert warm.tolist() == start.tolist()  # the guard's filter settles first
+    ce = energy_law(stall_guard=GUARD)
+    raised = steps(ce, start.copy(), s=-0.7, e=0.1, n=600, alpha_margin=0.10)[0, 0]
+    # the mean alpha climbs to within 0.045 rad of the limiter: no more error energy, the leakage runs
+    gains = steps(ce, np.array([[raised, -0.02, 0.0]]), s=-0.7, e=0.1, n=3000, alpha_margin=0.045)
+    assert abs(gains[0, 0] + 1.0) < 0.05 * abs(raised + 1.0)
+
+
+def test_the_stall_guard_follows_the_low_passed_margin_not_each_sample():
+    """Gust samples past the limiter (margin < 0) on a wing whose mean margin is large do not hold it."""
+    margins = np.where(np.arange(2000) % 10 == 0, -0.05, 0.11)  # mean 0.094: the nominal cruise's median
+    ce, gains = energy_law(stall_guard=GUARD), np.array([[-1.0, -0.01, 0.0]])
+    for m in margins:
+        steps(ce, gains, s=-0.7, e=0.1, alpha_margin=m)
+    assert gains[0, 0] < -1.5
+
+
+def test_without_a_stall_limiter_the_guard_never_holds():
+    """Hover (alpha margin inf) and no guard: the same gains as the law without a guard."""
+    reference = steps(energy_law(), np.array([[-1.0, -0.01, 0.0]]), s=-0.7, e=0.1, n=400, alpha_margin=0.01)
+    hover = steps(energy_law(stall_guard=GUARD), np.array([[-1.0, -0.01, 0.0]]), s=-0.7, e=0.1, n=400)
+    np.testing.assert_array_equal(hover, reference)
+
+
+def test_stall_guard_parameters_are_validated_with_their_names():
+    for bad, name in (({"margin_rad": 0.0, "smoothing": 0.01}, "margin_rad"),
+                      ({"margin_rad": 0.07, "smoothing": 1.5}, "smoothing"),
+                      ({"margin_rad": 0.07, "smoothing": 0.01, "warmup_samples": -1}, "warmup_samples")):
+        with pytest.raises(ValidationError, match=name):
+            StallGuard(**bad)

@@ -6,7 +6,7 @@ import pytest
 from pydantic import ValidationError
 
 from tailsitter_awpid.adaptation import LyapunovLaw
-from tailsitter_awpid.config import LyapunovAdaptation
+from tailsitter_awpid.config import LyapunovAdaptation, StallGuard
 from tailsitter_awpid.pid import AdaptiveIncrementalPID
 
 BOUNDS = (np.array([[-10.0, -10.0, -10.0]]), np.array([[10.0, 10.0, 10.0]]))
@@ -95,3 +95,17 @@ def test_on_a_half_effective_actuator_the_law_raises_the_gains_and_cuts_the_erro
     assert frozen > 1.3 * tuned  # the weaker actuator costs tracking with the tuned gains ...
     assert gains[0] < -2.5  # ... the law raises the gain's magnitude ...
     assert adaptive < frozen - 0.5 * (frozen - tuned)  # ... and wins back over half of the loss
+
+
+def test_the_stall_guard_holds_the_law_near_the_stall_limiter():
+    """The same guard as certainty equivalence's error energy (config.StallGuard): no error
+    energy while the low-passed alpha margin is below margin_rad (rad)."""
+    guarded = LyapunovLaw([0], [(0.01, 0.001, 0.0)], [0.1], [0.02], [0.0],
+                          [StallGuard(margin_rad=0.07, smoothing=0.01, warmup_samples=0)])
+    flag, zero = np.array([True]), np.zeros(1)
+    gains = np.array([[-2.0, -0.02, 0.0]])
+    for margin in (0.045,) * 300 + (0.10,) * 300:
+        guarded.update(gains, *BOUNDS, np.array([0.2]), zero, zero, zero, flag, margin)
+        if margin == 0.045:
+            assert gains.tolist() == [[-2.0, -0.02, 0.0]]
+    assert gains[0, 0] < -2.5  # once the mean margin is back above 0.07 the gains rise

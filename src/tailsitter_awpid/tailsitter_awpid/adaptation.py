@@ -3,13 +3,15 @@
 A law is a class that adapts the gains of the channels it was built for. Its one per-step
 call is
 
-    law.update(gains, gain_min, gain_max, e, e1, e2, s, unsaturated)
+    law.update(gains, gain_min, gain_max, e, e1, e2, s, unsaturated, alpha_margin)
 
 inputs, all (n,) over the bank's n channels (a law reads only its own): the channel errors
 e(k), e(k-1), e(k-2); the sensitivity s(k) = sign * d(y_hat)/d(u) of each channel
 (Controller.channel_sensitivity, unclipped: screening it is the law's business); and
 ``unsaturated``, True where the channel's previous output u(k-1) lies strictly inside its
-actuator limits. Output: ``gains`` (n, 3) [kp ki kd] updated in place for its channels,
+actuator limits; and the scalar ``alpha_margin`` (rad), the level-flight guidance's distance
+of the vane's alpha below the stall limiter (inf where there is none; an error-energy rule
+with a stall guard reads it). Output: ``gains`` (n, 3) [kp ki kd] updated in place for its channels,
 each kept in [gain_min, gain_max] (n, 3). The PID bank calls it before eq 32 (pid.py), so the
 new gains act on u(k), and not at all while adaptation is off (after the landing's motor cut).
 ``reconfigure(configs, sensitivity_clip)`` takes new values of the law's parameters in flight.
@@ -69,16 +71,38 @@ class MitRule:
         self.learning_rates[:] = [c.learning_rates.as_tuple() for c in configs]
         self.sensitivity_clip = float(sensitivity_clip)
 
-    def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated) -> None:
+    def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated, alpha_margin=np.inf) -> None:
         _mit_update(self.channels, self.learning_rates, gains, gain_min, gain_max, e, e1, e2, s,
                     self.sensitivity_clip, unsaturated)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
-def _error_energy_step(rates, scale2, dead_zone, leakage, anchor, g, gain_min, gain_max, e):
+def _stall_held(parameters, state, alpha_margin):
+    """The stall guard (config.StallGuard) of one channel: low-pass the alpha margin into
+    ``state[0]`` (nan: none yet), count its samples in ``state[1]``, and return whether the
+    error-energy step holds. ``parameters`` = [margin_rad, smoothing, warmup_samples] (margin
+    -inf: no guard). A margin that is not finite (no stall limiter: hover) clears the filter."""
+    if parameters[0] == -np.inf:
+        return False
+    if not np.isfinite(alpha_margin):
+        state[0] = np.nan
+        state[1] = 0.0
+        return False
+    if np.isnan(state[0]):
+        state[0] = alpha_margin
+        state[1] = 0.0
+    else:
+        state[0] += parameters[1] * (alpha_margin - state[0])
+    state[1] += 1.0
+    return state[1] <= parameters[2] or state[0] < parameters[0]
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
+def _error_energy_step(rates, scale2, dead_zone, leakage, held, anchor, g, gain_min, gain_max, e):
     """One error-energy step (ErrorEnergy) of the gains g (3,), in place: rates (3,), anchor g_0
-    (3,), the channel's bounds (3,) and error e."""
-    excess = max(abs(e) - dead_zone, 0.0)
+    (3,), the channel's bounds (3,) and error e; ``held``: no error energy (the stall guard),
+    only the leakage."""
+    excess = 0.0 if held else max(abs(e) - dead_zone, 0.0)
     psi = excess * excess / (scale2 + excess * excess)  # normalised error energy, [0, 1)
     direction = 1.0 if anchor[0] > 0.0 else (-1.0 if anchor[0] < 0.0 else 0.0)
     for c in range(3):
@@ -86,14 +110,21 @@ def _error_energy_step(rates, scale2, dead_zone, leakage, anchor, g, gain_min, g
         g[c] = min(max(step, gain_min[c]), gain_max[c])
 
 
-def _set_error_energy_columns(out: np.ndarray, rates, error_scale, dead_zone, leakage) -> None:
-    """Fill ``out`` (n, 6), one row per law channel, with the columns _error_energy_step reads:
-    [rate kp, rate ki, rate kd, error_scale^2, dead_zone, leakage]."""
+ERROR_ENERGY_COLUMNS = 9
+"""[rate kp, rate ki, rate kd, error_scale^2, dead_zone, leakage, the stall guard's margin_rad,
+smoothing and warmup_samples]."""
+
+
+def _set_error_energy_columns(out: np.ndarray, rates, error_scale, dead_zone, leakage, stall_guard) -> None:
+    """Fill ``out`` (n, ERROR_ENERGY_COLUMNS), one row per law channel, with the columns
+    _error_energy_step and _stall_held read; a channel without a stall guard gets margin -inf."""
     n = out.shape[0]
     out[:, :3] = np.array(rates, dtype=float).reshape(n, 3)
     out[:, 3] = np.square(np.array(error_scale, dtype=float).reshape(n))
     out[:, 4] = np.array(dead_zone, dtype=float).reshape(n)
     out[:, 5] = np.array(leakage, dtype=float).reshape(n)
+    out[:, 6:] = [(-np.inf, 1.0, 0.0) if g is None else (g.margin_rad, g.smoothing, g.warmup_samples)
+                  for g in stall_guard]
 
 
 _NO_ERROR_ENERGY = ErrorEnergy(rates=GainTriple(kp=0.0, ki=0.0, kd=0.0), error_scale=1.0, leakage=0.0)
@@ -101,25 +132,26 @@ _NO_ERROR_ENERGY = ErrorEnergy(rates=GainTriple(kp=0.0, ki=0.0, kd=0.0), error_s
 
 
 def _error_energy_parameters(configs: Sequence[ErrorEnergy | None]):
-    """(rates, error_scale, dead_zone, leakage) lists of ``configs``; None: the rule with rates 0
-    (the gains it steps stay where they are)."""
+    """(rates, error_scale, dead_zone, leakage, stall_guard) lists of ``configs``; None: the rule
+    with rates 0 (the gains it steps stay where they are)."""
     configs = [c if c is not None else _NO_ERROR_ENERGY for c in configs]
     return ([c.rates.as_tuple() for c in configs], [c.error_scale for c in configs],
-            [c.dead_zone for c in configs], [c.leakage for c in configs])
+            [c.dead_zone for c in configs], [c.leakage for c in configs], [c.stall_guard for c in configs])
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
-def _lyapunov_update(channels, parameters, state, gains, gain_min, gain_max, e, unsaturated):
+def _lyapunov_update(channels, parameters, state, gains, gain_min, gain_max, e, unsaturated, alpha_margin):
     """LyapunovLaw on the rows ``channels`` of ``gains``. Per law channel i: ``parameters[i]`` =
-    [rate kp, rate ki, rate kd, error_scale^2, dead_zone, leakage], ``state[i]`` = [anchor (3),
-    last (3)] (the gains g_0, and those this law left at its last step)."""
+    the ERROR_ENERGY_COLUMNS, ``state[i]`` = [anchor (3), last (3), stall guard (2)] (the gains
+    g_0, those this law left at its last step, the guard's filtered alpha margin and count)."""
     for i in range(channels.shape[0]):
         j = channels[i]
         for c in range(3):
             if gains[j, c] != state[i, 3 + c]:  # set from outside since the last step: the new anchor
                 state[i, c] = gains[j, c]
+        held = _stall_held(parameters[i, 6:9], state[i, 6:8], alpha_margin)
         if unsaturated[j] and np.isfinite(e[j]):
-            _error_energy_step(parameters[i, :3], parameters[i, 3], parameters[i, 4], parameters[i, 5],
+            _error_energy_step(parameters[i, :3], parameters[i, 3], parameters[i, 4], parameters[i, 5], held,
                                state[i, :3], gains[j], gain_min[j], gain_max[j], e[j])
         for c in range(3):
             state[i, 3 + c] = gains[j, c]
@@ -146,15 +178,16 @@ class LyapunovLaw:
     the channel's kp, which the tuned gains already carry. ``rates`` (len(channels), 3).
     """
 
-    def __init__(self, channels: Sequence[int], rates, error_scale, dead_zone, leakage) -> None:
+    def __init__(self, channels: Sequence[int], rates, error_scale, dead_zone, leakage, stall_guard=None) -> None:
         self.channels = np.array(channels, dtype=np.int64)
         n = len(self.channels)
         # one array of parameters and one of state, so one compiled call takes few arguments
-        self.parameters = np.empty((n, 6))  # [rate kp, rate ki, rate kd, error_scale^2, dead_zone, leakage]
-        _set_error_energy_columns(self.parameters, rates, error_scale, dead_zone, leakage)
-        # [anchor g_0 (3), the gains this law left at its last step (3)]; the anchor is set
-        # from the gains at the first step
-        self.state = np.full((n, 6), np.nan)
+        self.parameters = np.empty((n, ERROR_ENERGY_COLUMNS))
+        _set_error_energy_columns(self.parameters, rates, error_scale, dead_zone, leakage,
+                                  [None] * n if stall_guard is None else stall_guard)
+        # [anchor g_0 (3), the gains this law left at its last step (3), the stall guard's
+        # filtered alpha margin and sample count]; the anchor is set from the gains at the first step
+        self.state = np.full((n, 8), np.nan)
 
     @classmethod
     def from_config(cls, channels: Sequence[int], configs: Sequence[LyapunovAdaptation],
@@ -164,17 +197,20 @@ class LyapunovLaw:
     def reconfigure(self, configs: Sequence[LyapunovAdaptation], sensitivity_clip: float) -> None:
         _set_error_energy_columns(self.parameters, *_error_energy_parameters(configs))
 
-    def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated) -> None:
-        _lyapunov_update(self.channels, self.parameters, self.state, gains, gain_min, gain_max, e, unsaturated)
+    def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated, alpha_margin=np.inf) -> None:
+        _lyapunov_update(self.channels, self.parameters, self.state, gains, gain_min, gain_max, e, unsaturated,
+                         float(alpha_margin))
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
-def _certainty_equivalence_update(channels, parameters, state, step, gains, gain_min, gain_max, e, s, unsaturated):
+def _certainty_equivalence_update(channels, parameters, state, step, gains, gain_min, gain_max, e, s, unsaturated,
+                                  alpha_margin):
     """CertaintyEquivalenceLaw on the rows ``channels`` of ``gains``. Per law channel i:
     ``parameters[i]`` = CertaintyEquivalenceLaw.FIELDS' values, then the design gains' error
-    energy [rate kp, rate ki, rate kd, error_scale^2, dead_zone, leakage] (rates 0: fixed);
-    ``state[i]`` = [b_hat, ratio, anchor (3), last (3), design (3)] (the gains g_0 set from
-    outside, those this law left at its last step, g_0 after its error-energy step)."""
+    energy, the ERROR_ENERGY_COLUMNS (rates 0: fixed); ``state[i]`` = [b_hat, ratio, anchor
+    (3), last (3), design (3), stall guard (2)] (the gains g_0 set from outside, those this law
+    left at its last step, g_0 after its error-energy step, the guard's filtered alpha margin
+    and count)."""
     for i in range(channels.shape[0]):
         j = channels[i]
         b0, smoothing, dead_zone, warmup = parameters[i, 0], parameters[i, 1], parameters[i, 2], parameters[i, 3]
@@ -183,8 +219,9 @@ def _certainty_equivalence_update(channels, parameters, state, step, gains, gain
             if gains[j, c] != state[i, 5 + c]:  # set from outside since the last step: the new tuned gain
                 state[i, 2 + c] = gains[j, c]
                 state[i, 8 + c] = gains[j, c]
+        held = _stall_held(parameters[i, 13:16], state[i, 11:13], alpha_margin)
         if unsaturated[j] and np.isfinite(e[j]):  # the design gains' error-energy rule (rates 0: fixed)
-            _error_energy_step(parameters[i, 7:10], parameters[i, 10], parameters[i, 11], parameters[i, 12],
+            _error_energy_step(parameters[i, 7:10], parameters[i, 10], parameters[i, 11], parameters[i, 12], held,
                                state[i, 2:5], state[i, 8:11], gain_min[j], gain_max[j], e[j])
         sign = 1.0 if b0 > 0.0 else -1.0
         if (step[0] >= warmup and unsaturated[j] and np.isfinite(s[j]) and np.isfinite(e[j])
@@ -234,11 +271,12 @@ class CertaintyEquivalenceLaw:
         self.channels = np.array(channels, dtype=np.int64)
         n = len(self.channels)
         # one array of parameters and one of state, so one compiled call takes few arguments
-        self.parameters = np.empty((n, len(self.FIELDS) + 6))  # columns: FIELDS, then the error energy
+        self.parameters = np.empty((n, len(self.FIELDS) + ERROR_ENERGY_COLUMNS))  # FIELDS, then the error energy
         self._set((nominal_sensitivity, smoothing, dead_zone, warmup_samples, ratio_min, ratio_max, rate))
         self._set_error_energy([None] * n)
-        # [b_hat, ratio r = b_0 / b_hat, anchor g_0 (3), last gains (3), design gains (3)]
-        self.state = np.full((n, 11), np.nan)
+        # [b_hat, ratio r = b_0 / b_hat, anchor g_0 (3), last gains (3), design gains (3),
+        # the stall guard's filtered alpha margin and sample count]
+        self.state = np.full((n, 13), np.nan)
         self.state[:, 0] = self.parameters[:, 0]  # the estimate starts at the nominal vehicle's
         self.state[:, 1] = 1.0  # the gains' scale; the anchor is set from the gains at the first step
         self.step = np.zeros(1, dtype=np.int64)  # steps since the start
@@ -268,9 +306,9 @@ class CertaintyEquivalenceLaw:
         self._set(self._parameters(configs))
         self._set_error_energy([c.error_energy for c in configs])
 
-    def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated) -> None:
+    def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated, alpha_margin=np.inf) -> None:
         _certainty_equivalence_update(self.channels, self.parameters, self.state, self.step, gains, gain_min,
-                                      gain_max, e, s, unsaturated)
+                                      gain_max, e, s, unsaturated, float(alpha_margin))
 
 
 class FrozenGains:
@@ -288,7 +326,7 @@ class FrozenGains:
     def reconfigure(self, configs: Sequence[FrozenAdaptation], sensitivity_clip: float) -> None:
         pass
 
-    def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated) -> None:
+    def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated, alpha_margin=np.inf) -> None:
         pass
 
 

@@ -86,6 +86,27 @@ class MitAdaptation(StrictModel):
         return self
 
 
+class StallGuard(StrictModel):
+    """Hold of an error-energy step near the level-flight stall limiter
+    (ErrorEnergy.stall_guard). The guidance's alpha margin m = max_alpha_rad - alpha (rad, the
+    vane's alpha; guidance.Reference.alpha_margin_rad) is low-passed,
+
+        m_f += smoothing (m - m_f)        (m_f = m at the first finite margin)
+
+    and while m_f < ``margin_rad``, or for the first ``warmup_samples`` finite margins (the
+    filter settles: a cruise that starts off trim, at alpha 0, reads a large margin at first),
+    the step adds no error energy (psi = 0; the leakage still runs). Where the stall limiter sets the pitch reference (theta + max_alpha - alpha) the
+    pitch error is max_alpha - alpha, the vane's noisy alpha, not a tracking error: a wing
+    trimmed within ``margin_rad`` of the limiter spends much of its flight there
+    (docs/control.md). ``smoothing`` per sample (dt / T of the low-pass, in (0, 1]).
+    """
+
+    margin_rad: float = Field(gt=0, description="rad: no error energy while the low-passed alpha margin is below")
+    smoothing: float = Field(gt=0, le=1, description="per sample, dt / T of the alpha margin's low-pass")
+    warmup_samples: int = Field(0, ge=0, description="samples after the first finite margin with no error energy")
+    live_fields: ClassVar[frozenset[str]] = frozenset({"margin_rad", "smoothing", "warmup_samples"})
+
+
 class ErrorEnergy(StrictModel):
     """The error-energy rule (adaptation.LyapunovLaw; also the design-gain adaptation of
     certainty equivalence): each gain's magnitude grows, along the sign of the channel's kp,
@@ -97,14 +118,16 @@ class ErrorEnergy(StrictModel):
 
     then clipped to [gain_min, gain_max]. ``rates`` (gain units per sample at psi -> 1, >= 0);
     ``error_scale`` (> 0) and ``dead_zone`` (>= 0) in the channel error's unit; ``leakage``
-    per sample (dt / T for a return time constant T; 0.002 = 5 s at 100 Hz).
+    per sample (dt / T for a return time constant T; 0.002 = 5 s at 100 Hz); ``stall_guard``
+    (StallGuard, optional): no error energy while the wing flies near the stall limiter.
     """
 
     rates: GainTriple
     error_scale: float = Field(gt=0, description="channel-error unit: psi = 1/2 at this error beyond the dead zone")
     dead_zone: float = Field(0.0, ge=0, description="channel-error unit: no adaptation below this |e|")
     leakage: float = Field(ge=0, lt=1, description="per sample, dt / T of the return to the anchor gains")
-    live_fields: ClassVar[frozenset[str]] = frozenset({"rates", "error_scale", "dead_zone", "leakage"})
+    stall_guard: StallGuard | None = None
+    live_fields: ClassVar[frozenset[str]] = frozenset({"rates", "error_scale", "dead_zone", "leakage", "stall_guard"})
 
     @model_validator(mode="after")
     def _check_rates(self) -> "ErrorEnergy":

@@ -202,7 +202,8 @@ class Controller:
         if ref.motor_cut and not self._motor_cut:
             self._motor_cut = True
             events = ("motor_cut",)
-        command = self.pid.step(errors, self.channel_sensitivity(sensitivity), adapt=not self._motor_cut)
+        command = self.pid.step(errors, self.channel_sensitivity(sensitivity), adapt=not self._motor_cut,
+                                alpha_margin=ref.alpha_margin_rad)
         if self._motor_cut:
             self.pid.hold_at_lower_limit(THROTTLE)
             command = self.pid.u.copy()

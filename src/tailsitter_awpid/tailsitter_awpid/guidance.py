@@ -38,6 +38,7 @@ class Reference:
     Va: float  # m/s, speed reference
     h: float  # m, altitude reference
     motor_cut: bool = False  # landing: throttle to its lower limit, adaptation off
+    alpha_margin_rad: float = math.inf  # level flight: max_alpha_rad - the vane's alpha (rad; inf: no stall limiter)
 
 
 def upright(heading_rad: float) -> Quat:
@@ -345,7 +346,8 @@ class CruiseHoldGuidance:
         e_ref = from_euler(phi_ref, theta_ref, psi_ref)
         vn, ve = cfg.airspeed_mps * math.cos(psi_ref), cfg.airspeed_mps * math.sin(psi_ref)
         p_ref = (p0[0] + vn * (t - t0), p0[1] + ve * (t - t0), -h_ref)
-        return Reference(p_ref, (vn, ve, 0.0), e_ref, cfg.airspeed_mps, h_ref)
+        return Reference(p_ref, (vn, ve, 0.0), e_ref, cfg.airspeed_mps, h_ref,
+                         alpha_margin_rad=cfg.max_alpha_rad - alpha)
 
     def pitch_reference(self, h_ref: float, h: float, hdot: float, Va: float, e: Quat, alpha: float) -> float:
         """theta_ref (rad) of the longitudinal loop (config.PitchLoop) for the altitude
@@ -405,7 +407,8 @@ class RouteFollowing(TECSCruise):
         psi_ref = yaw_of(e) + max(-cfg.max_yaw_lead_rad, min(cfg.max_yaw_lead_rad, eta))
         e_ref = from_euler(phi_ref, theta_ref, psi_ref)
         vn, ve = cfg.airspeed_mps * math.cos(point.course), cfg.airspeed_mps * math.sin(point.course)
-        return Reference((*point.nearest, -cfg.altitude_m), (vn, ve, 0.0), e_ref, cfg.airspeed_mps, cfg.altitude_m)
+        return Reference((*point.nearest, -cfg.altitude_m), (vn, ve, 0.0), e_ref, cfg.airspeed_mps, cfg.altitude_m,
+                         alpha_margin_rad=cfg.max_alpha_rad - alpha)
 
 
 class PitchTransition:

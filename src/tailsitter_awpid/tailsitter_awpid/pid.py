@@ -116,8 +116,10 @@ class AdaptiveIncrementalPID:
         self._restart[index] = True
         self._restart_pending = True
 
-    def step(self, e, s, adapt: bool = True) -> np.ndarray:
+    def step(self, e, s, adapt: bool = True, alpha_margin: float = np.inf) -> np.ndarray:
         """Advance one sample with errors ``e`` (n,) and sensitivities ``s`` (n,); return u(k).
+        ``alpha_margin`` (rad): the guidance's alpha margin to its stall limiter, for the laws
+        (inf: no limiter).
 
         The error history starts at e(0) (no kick on the first step), or at 0 on the
         ``zero_history`` channels (the first step acts on e(0) like a loop that had been holding 0),
@@ -134,7 +136,8 @@ class AdaptiveIncrementalPID:
         if adapt:
             s = np.asarray(s, dtype=float)
             for law in self.laws:
-                law.update(self.gains, self.gain_min, self.gain_max, e, self.e1, self.e2, s, self.unsaturated)
+                law.update(self.gains, self.gain_min, self.gain_max, e, self.e1, self.e2, s, self.unsaturated,
+                           alpha_margin)
         _increment(self.gains, self.u_min, self.u_max, self.u, self.m, self.rho, e, self.e1, self.e2,
                    self.unsaturated)
         return self.u.copy()

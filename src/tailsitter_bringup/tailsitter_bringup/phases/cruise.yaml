@@ -60,7 +60,11 @@ controller:
     delta_e:               # u2: pitch (reference from the altitude loop); stiff against the gusts' alpha
       error: {theta: 1.0, q: 0.03}   # the airframe damps pitch itself (M_q = -19.5 /s): zeta 0.8 with this
       gains: {kp: -5.0, ki: -0.05, kd: 0.0}
-      adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.62, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}   # the error-energy law followed the stall limiter's noisy reference; this one restores the tuned loop gain only
+      adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.62, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002,
+                   error_energy: {rates: {kp: 0.1, ki: 0.001, kd: 0.0}, error_scale: 0.05, dead_zone: 0.01, leakage: 0.002,
+                                  stall_guard: {margin_rad: 0.07, smoothing: 0.01, warmup_samples: 300}}}
+      # the design gains' error energy holds while the wing's mean alpha (1 s low-pass) is within 0.07 rad
+      # of the stall limiter, and for the first 3 s: there the pitch error is the vane's alpha (docs/control.md)
       gain_min: {kp: -7.5, ki: -0.075, kd: -0.05}
       gain_max: {kp: -2.5, ki: -0.025, kd: 0.0}
       limits: [-0.4, 0.4]
@@ -151,6 +155,6 @@ presets:
     controller:
       channels:
         delta_e:
-          adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.62, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}
+          adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.62, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002, error_energy: null}   # b_0 / b_hat only
         delta_r:
           adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.28, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}
