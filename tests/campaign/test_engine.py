@@ -20,7 +20,7 @@ import yaml
 from campaign_harness import SMOKE, ray_processes
 from tailsitter_bringup.campaign.driver import fly, plan, run_campaign, summarise, write_inputs
 from tailsitter_bringup.campaign.engine import (CHUNKS_PER_CPU, MAX_CHUNK_RUNS, QUEUED_PER_CPU, TASK_NAME, chunk_size,
-                                                run_all)
+                                                fly_rows, run_all)
 from tailsitter_bringup.campaign.runset import RunSet
 from tailsitter_bringup.campaign.table import RUNS_FILE, read_rows, specification_rows
 
@@ -64,6 +64,24 @@ def test_local_ray_keeps_all_its_traffic_on_loopback(ray_cpus):
     assert listening, "found no listening socket of Ray's: the check would prove nothing"
     assert all(addr.ip in LOOPBACK_ADDRESSES for _, addr in listening), listening
     assert all(c.raddr.ip in LOOPBACK_ADDRESSES for _, c in sockets if c.raddr), sockets
+
+
+def test_the_workers_import_the_flight_code_before_their_first_task(ray_cpus):
+    """Before any flight of the module (this test comes before the first that flies): a probe
+    pickled by value, which imports nothing of the project itself, finds the engine imported in
+    every worker it reaches."""
+    import ray
+
+    def imported(module: str) -> tuple[int, bool]:  # nested: cloudpickle sends it by value
+        import os
+        import sys
+        import time
+
+        time.sleep(0.2)  # hold the worker, so that the probes spread over the CPUs
+        return os.getpid(), module in sys.modules
+
+    found = dict(ray.get([ray.remote(imported).remote(fly_rows.__module__) for _ in range(2 * ray_cpus)]))
+    assert found and all(found.values()), found
 
 
 def test_smoke_campaign_rows_and_outputs(smoke_rows):

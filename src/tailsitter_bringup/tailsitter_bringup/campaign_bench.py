@@ -9,9 +9,12 @@ on a local Ray with 1 worker and again with 2, and prints::
     scaling: R
     overhead: P1 % (1 worker), P2 % (2 workers)
 
-A campaign's wall time runs from its first chunk of runs handed to Ray to its last row
-written (Ray's start-up is printed apart; the workers' start, which imports the flight code
-before their first run, is inside it). A run's own wall time is runs.csv ``wall_time_s``: the
+The campaign is checked, Ray started, the campaign planned and flown in the command line's
+order. A campaign's wall time runs from its first chunk of runs handed to Ray to its last row
+written. Ray's start and the planning after it are printed apart, with the sum of all three
+(what a user waits for). The workers import the flight code as they start, about when Ray's
+start ends, so the planning overlaps their import; what of it outlasts the planning is inside
+the campaign's wall time (the workers' start). A run's own wall time is runs.csv ``wall_time_s``: the
 in-process runner's timer, which covers building the flight from its resolved configuration
 (plant, controller, identifiers, recorder) and flying it to the end, in the worker; not
 computing its metrics, making its row, Ray's dispatch or writing the row. Overhead is the
@@ -40,7 +43,7 @@ from pathlib import Path
 import psutil
 import yaml
 
-from .campaign.driver import fly, plan, write_inputs
+from .campaign.driver import check, fly, plan, write_inputs
 from .campaign.engine import ray_cluster
 from .campaign.table import RUNS_FILE, read_rows, specification_rows
 
@@ -88,14 +91,17 @@ def processes() -> dict[int, tuple[str, float, float]]:
 
 
 def fly_once(campaign_file: Path, out: Path, workers: int) -> dict:
-    """Start a local Ray with ``workers`` CPUs, fly the campaign, report timings and numba."""
+    """Check the campaign, start a local Ray with ``workers`` CPUs, plan and fly the campaign
+    (the command line's order), report timings and numba."""
+    campaign = check(campaign_file, out, resume=False)
     start = time.perf_counter()
     with ray_cluster(workers=workers) as cpus:  # sets up Ray's loopback mode before ray is imported
         import ray
 
         ray_start = time.perf_counter() - start
-        p = plan(campaign_file, out, resume=False)
+        p = plan(campaign_file, out, resume=False, checked=campaign)  # while the workers import the flight code
         write_inputs(p)
+        planning = time.perf_counter() - start - ray_start
         written: list[tuple[float, float]] = []  # (s since begin, the run's own wall time s) per row
         before, begin, begin_epoch = processes(), time.perf_counter(), time.time()
         fly(p, cpus, progress=False,
@@ -112,7 +118,7 @@ def fly_once(campaign_file: Path, out: Path, workers: int) -> dict:
             by_name[name] = by_name.get(name, 0.0) + t
     worker_cpu = sum(t for pid, (_, t) in used.items() if pid in flew)
     walls = sorted(float(row["wall_time_s"]) for row in rows)
-    return {"workers": workers, "ray_start_s": ray_start, "wall_s": wall, "runs": len(rows),
+    return {"workers": workers, "ray_start_s": ray_start, "planning_s": planning, "wall_s": wall, "runs": len(rows),
             "first_row_s": written[0][0], "first_row_own_s": written[0][1],
             "sum_run_wall_s": sum(walls), "slowest": walls[-workers:], "median_run_s": statistics.median(walls),
             "numba": by_pid, "rows": rows, "worker_cpu_s": worker_cpu,
@@ -133,7 +139,8 @@ def main(argv: list[str] | None = None) -> int:
             r = results[workers] = fly_once(path, Path(tmp) / f"out-{workers}", workers)
             numba = ", ".join(f"pid {pid}: {hits} from cache, {misses} compiled" for pid, (hits, misses) in r["numba"].items())
             print(f"{workers} worker(s): {r['runs']} runs of {args.duration:g} s in {r['wall_s']:.2f} s "
-                  f"(Ray start {r['ray_start_s']:.1f} s apart); runs' own wall times: sum {r['sum_run_wall_s']:.2f} s, "
+                  f"(apart: Ray's start {r['ray_start_s']:.2f} s, then planning and writing the inputs "
+                  f"{r['planning_s']:.2f} s; {r['ray_start_s'] + r['planning_s'] + r['wall_s']:.2f} s in all); runs' own wall times: sum {r['sum_run_wall_s']:.2f} s, "
                   f"median {r['median_run_s'] * 1e3:.1f} ms, slowest {', '.join(f'{s:.2f}' for s in r['slowest'])} s "
                   f"(each worker's first run loads the numba cache); numba in workers: {numba}; CPU during the "
                   f"campaign: workers {r['worker_cpu_s']:.2f} s, driver and Ray's servers {r['other_cpu_s']:.2f} s "

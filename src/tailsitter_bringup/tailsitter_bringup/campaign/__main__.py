@@ -13,7 +13,7 @@ import sys
 import time
 from pathlib import Path
 
-from .driver import fly, plan, summarise, write_inputs
+from .driver import Plan, check, fly, plan, summarise, write_inputs
 from .engine import EngineError, ray_cluster
 from .schema import CampaignFileError, campaign_path, load_campaign
 
@@ -70,29 +70,43 @@ def _run(args: argparse.Namespace) -> int:
     try:
         out = args.out or Path("runs") / f"campaign-{load_campaign(args.file).name}-" \
                                          f"{time.strftime('%Y%m%d-%H%M%S', time.gmtime())}"
-        p = plan(args.file, out, args.resume)
+        campaign = check(args.file, out, args.resume)  # a bad file or --out exits here, before Ray starts
+        # A resumed campaign is planned first (its runs.csv is checked against the runs; a finished
+        # one needs no Ray); a new one once Ray is up, while the workers import the flight code.
+        p = plan(args.file, out, args.resume, campaign) if args.resume else None
     except CampaignFileError as err:
         print(f"{PROG}: configuration error: {err}", file=sys.stderr)
         return EXIT_USAGE
-    print(f"campaign {p.campaign.name}: {len(p.runset.runs)} runs, {len(p.todo)} to fly, "
-          f"{len(p.runset.configs)} configurations; output folder {p.out_dir}", file=sys.stderr)
     try:
-        if p.todo:
+        if p is None or p.todo:
             with ray_cluster(args.workers, args.address) as cpus:
+                p = p or plan(args.file, out, args.resume, campaign)
+                _announce(p)
                 write_inputs(p)  # once Ray is up: a failed start leaves no folder to --resume
                 fly(p, cpus)
         else:
+            _announce(p)
             write_inputs(p)
+    except CampaignFileError as err:  # a combination of keys each valid alone: nothing flown, nothing written
+        print(f"{PROG}: configuration error: {err}", file=sys.stderr)
+        return EXIT_USAGE
     except EngineError as err:
         print(f"{PROG}: {err}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
+        if p is None:
+            raise
         print(f"\n{PROG}: interrupted; {len(p.done)} of {len(p.runset.runs)} runs are in "
               f"{p.out_dir / 'runs.csv'}; --resume --out {p.out_dir} flies the rest", file=sys.stderr)
         return EXIT_INTERRUPTED
     print(summarise(p))
     print(f"\nsummary.md, runs.csv and figures in {p.out_dir}", file=sys.stderr)
     return EXIT_ERRORS if any(verdict == "error" for verdict in p.done.values()) else EXIT_OK
+
+
+def _announce(p: Plan) -> None:
+    print(f"campaign {p.campaign.name}: {len(p.runset.runs)} runs, {len(p.todo)} to fly, "
+          f"{len(p.runset.configs)} configurations; output folder {p.out_dir}", file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -1,5 +1,6 @@
-"""A campaign from file to summary: plan (validate, resolve, check the output folder), write
-the inputs, fly the missing runs on a running Ray, summarise.
+"""A campaign from file to summary: check (the file, each key alone, the output folder; before
+Ray starts), plan (resolve every run; once Ray is up, while its workers import the flight
+code), write the inputs, fly the missing runs on the running Ray, summarise.
 
 The output folder::
 
@@ -20,7 +21,7 @@ from tqdm import tqdm
 
 from . import engine
 from .figures import write_figures
-from .runset import RunSet, RunSpec, resolve
+from .runset import RunSet, RunSpec, check_keys, resolve
 from .schema import Campaign, CampaignFileError, load_campaign
 from .summary import load_runs, ordered, success_markdown, write_summary
 from .table import RUNS_FILE, RunsTable, TableMismatch, columns, read_rows
@@ -45,20 +46,38 @@ class Plan:
         return [spec for spec in self.runset.runs if spec.run_id not in self.done]
 
 
-def plan(campaign_file: Path, out_dir: Path, resume: bool) -> Plan:
-    """Validate the campaign and resolve every run's configuration; check ``out_dir`` (new or
-    empty, or with ``resume`` a runs.csv of this campaign). Raises CampaignFileError naming
-    the bad key or folder; nothing is written."""
+def check(campaign_file: Path, out_dir: Path, resume: bool) -> Campaign:
+    """What can be checked before Ray starts: the campaign file, each of its keys on its own
+    (runset.check_keys) and, without ``resume``, that ``out_dir`` is new or empty. Raises
+    CampaignFileError naming the bad key or folder; nothing is written."""
     campaign_file = Path(campaign_file)
     campaign = load_campaign(campaign_file)
     try:
-        runset = resolve(campaign)
+        check_keys(campaign)
+    except CampaignFileError as err:
+        raise CampaignFileError(f"{campaign_file}: {err}") from None
+    out_dir = Path(out_dir)
+    if not resume and out_dir.exists() and (not out_dir.is_dir() or any(out_dir.iterdir())):
+        raise CampaignFileError(f"--out {out_dir} exists and is not an empty folder "
+                                "(--resume continues a campaign there)")
+    return campaign
+
+
+def plan(campaign_file: Path, out_dir: Path, resume: bool, checked: Campaign | None = None) -> Plan:
+    """Validate the campaign and resolve every run's configuration; check ``out_dir`` (new or
+    empty, or with ``resume`` a runs.csv of this campaign). ``checked``: what :func:`check`
+    returned for these arguments, whose checks are then not repeated. Raises CampaignFileError
+    naming the bad key or folder; nothing is written."""
+    campaign_file = Path(campaign_file)
+    campaign = checked or check(campaign_file, out_dir, resume)
+    try:
+        runset = resolve(campaign, checked=True)
     except CampaignFileError as err:
         raise CampaignFileError(f"{campaign_file}: {err}") from None
     table_columns = columns(runset.configs.values())
     result = Plan(campaign, campaign_file.read_text(), runset, table_columns, Path(out_dir))
-    runs_csv = result.out_dir / RUNS_FILE
     if resume:
+        runs_csv = result.out_dir / RUNS_FILE
         if not runs_csv.is_file():
             raise CampaignFileError(f"--resume: {runs_csv} does not exist")
         try:
@@ -72,9 +91,6 @@ def plan(campaign_file: Path, out_dir: Path, resume: bool) -> Plan:
                 f"--resume: {len(stray)} rows of {runs_csv} are not runs of this campaign (e.g. {stray[0]}: other "
                 "axes, or a changed phase file, perturbation, variant or code); use a new --out")
         result.done = {row["run_id"]: row["verdict"] for row in rows}
-    elif result.out_dir.exists() and (not result.out_dir.is_dir() or any(result.out_dir.iterdir())):
-        raise CampaignFileError(f"--out {result.out_dir} exists and is not an empty folder "
-                                "(--resume continues a campaign there)")
     return result
 
 

@@ -4,8 +4,12 @@ Without an address, :func:`ray_cluster` starts a local Ray on this machine with 
 CPUs and keeps all its traffic on loopback: ``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0`` in the
 environment before ray is imported (Ray reads it at import) puts Ray in its single-machine mode,
 the one it uses on macOS and Windows, in which the node's address is 127.0.0.1 and every
-server listens there only. With an address it joins that Ray cluster. Either way Ray is shut
-down on the way out, also after an error or Ctrl-C.
+server listens there only. Its workers import the flight code as they start, before any task
+reaches them (:data:`PRELOAD_MODULES`; a worker starts about when ``ray.init`` returns, so the
+driver resolves the campaign meanwhile). With an address it joins that Ray cluster, whose workers
+import the flight code with their first task unless the cluster was started with
+``RAY_preload_python_modules=tailsitter_bringup.campaign.engine``. Either way Ray is shut down on
+the way out, also after an error or Ctrl-C.
 
 A task flies a chunk of runs one after the other and yields each run's runs.csv row as it
 finishes (a Ray streaming generator: every row reaches the driver at once, not at the end of
@@ -48,6 +52,10 @@ CHUNKS_PER_CPU = 2
 """Guided chunking: a chunk takes 1 / (CHUNKS_PER_CPU x CPUs) of the runs not yet handed out."""
 MAX_CHUNK_RUNS = 32
 """Runs per chunk at most (a long campaign's first chunks)."""
+PRELOAD_MODULES = [__name__]
+"""Imported by each worker of a local Ray as it starts, before it takes a task (Ray's
+``preload_python_modules``): the flight code, which a worker would otherwise import when its first
+chunk arrives. The driver resolves the campaign meanwhile."""
 TASK_NAME = "fly_rows"
 """The task's name; a worker running one shows ``ray::fly_rows`` as its process title."""
 
@@ -100,7 +108,8 @@ def ray_cluster(workers: int | None = None, address: str | None = None) -> Itera
     try:
         if address is None:
             ray.init(address="local", num_cpus=workers or os.cpu_count(), include_dashboard=False,
-                     object_store_memory=OBJECT_STORE_BYTES, **common)
+                     object_store_memory=OBJECT_STORE_BYTES,
+                     _system_config={"preload_python_modules": PRELOAD_MODULES}, **common)
         else:
             ray.init(address=address, **common)
     except (ConnectionError, ValueError, RuntimeError) as err:

@@ -93,44 +93,61 @@ def _load(phase: str, preset: str, overrides: dict, gain_scale: GainScale, freez
     return cfg
 
 
-def _resolve_all(jobs: list[tuple[str, tuple]]) -> tuple[list, list[str]]:
-    """Load every (label, _load arguments) job; (configs, error messages naming the label)."""
+def _resolve_all(jobs: list[tuple[str, tuple]]) -> list:
+    """Load every (label, _load arguments) job: their configs, or CampaignFileError listing
+    every job's error, each named by its label."""
     configs, errors = [], []
     for label, args in jobs:
         try:
             configs.append(_load(*args))
         except PhaseConfigError as err:
             errors.append(f"{label}: {err}")
-    return configs, errors
+    if errors:
+        raise CampaignFileError("; ".join(errors))
+    return configs
 
 
-def resolve(campaign: Campaign) -> RunSet:
-    """Every run of the campaign with its resolved config. Raises CampaignFileError listing
-    every bad key, attributed to the campaign key that brought it (the campaign's overrides, a
-    variant, a perturbation set, or a combination of them)."""
+def _job(campaign: Campaign, label: str, phase: str, variant: Variant, turbulence: str, sensor_noise: bool,
+         perturbation: PerturbationSet) -> tuple[str, tuple]:
+    """(label, _load arguments) of one combination of the campaign's axes."""
+    overrides = deep_merge(deep_merge(campaign.overrides, variant.overrides),
+                           axis_overrides(turbulence, sensor_noise, perturbation))
+    return label, (phase, variant.preset, overrides, variant.gain_scale, variant.freeze_adaptation)
+
+
+def check_keys(campaign: Campaign) -> None:
+    """Resolve each key of the campaign on its own, for every phase: the campaign's overrides,
+    each variant, each perturbation set (with the first turbulence level and sensor-noise
+    value). Raises CampaignFileError listing every bad key, named. Far fewer configurations than
+    the product :func:`resolve` builds, so the command line runs it before Ray starts: a bad
+    file exits before Ray is started."""
     default, nominal = Variant(), PerturbationSet()
     t0, n0 = campaign.turbulence[0], campaign.sensor_noise[0]
-
-    def job(label: str, phase: str, variant: Variant, t: str, n: bool, p: PerturbationSet) -> tuple[str, tuple]:
-        overrides = deep_merge(deep_merge(campaign.overrides, variant.overrides), axis_overrides(t, n, p))
-        return label, (phase, variant.preset, overrides, variant.gain_scale, variant.freeze_adaptation)
-
     phases, variants, perturbations = campaign.phases, campaign.variants, campaign.perturbations
-    checks = [  # each key alone first, so that an error names the key that brought it
-        [job(f"overrides (phase {ph})", ph, default, t0, n0, nominal) for ph in phases],
-        [job(f"variants.{name} (phase {ph})", ph, v, t0, n0, nominal) for ph in phases for name, v in variants.items()],
-        [job(f"perturbations.{name} (phase {ph})", ph, default, t0, n0, p)
-         for ph in phases for name, p in perturbations.items()],
-    ]
-    combos = list(itertools.product(phases, variants, perturbations, campaign.turbulence, campaign.sensor_noise))
-    checks.append([job(f"phase {ph}, variant {v}, perturbation {p}, turbulence {t}, sensor_noise {n}",
-                       ph, variants[v], t, n, perturbations[p]) for ph, v, p, t, n in combos])
-    for jobs in checks:
-        configs, errors = _resolve_all(jobs)
-        if errors:
-            raise CampaignFileError("; ".join(errors))
+    for jobs in (  # each key alone, so that an error names the key that brought it
+            [_job(campaign, f"overrides (phase {ph})", ph, default, t0, n0, nominal) for ph in phases],
+            [_job(campaign, f"variants.{name} (phase {ph})", ph, v, t0, n0, nominal)
+             for ph in phases for name, v in variants.items()],
+            [_job(campaign, f"perturbations.{name} (phase {ph})", ph, default, t0, n0, p)
+             for ph in phases for name, p in perturbations.items()]):
+        _resolve_all(jobs)
+
+
+def resolve(campaign: Campaign, checked: bool = False) -> RunSet:
+    """Every run of the campaign with its resolved config. Raises CampaignFileError listing
+    every bad key, attributed to the campaign key that brought it (the campaign's overrides, a
+    variant, a perturbation set, or a combination of them). ``checked``: :func:`check_keys` has
+    passed on this campaign already, only the combinations are left to resolve."""
+    if not checked:
+        check_keys(campaign)
+    variants, perturbations = campaign.variants, campaign.perturbations
+    combos = list(itertools.product(campaign.phases, variants, perturbations, campaign.turbulence,
+                                    campaign.sensor_noise))
+    configs = _resolve_all([_job(campaign, f"phase {ph}, variant {v}, perturbation {p}, turbulence {t}, "
+                                  f"sensor_noise {n}", ph, variants[v], t, n, perturbations[p])
+                             for ph, v, p, t, n in combos])
     by_digest, keyed = {}, []
-    for (ph, v, p, t, n), cfg in zip(combos, configs):  # configs of the last check: the product
+    for (ph, v, p, t, n), cfg in zip(combos, configs):
         key = config_digest(cfg)
         by_digest.setdefault(key, cfg)
         keyed.append((ph, t, n, p, v, key))
