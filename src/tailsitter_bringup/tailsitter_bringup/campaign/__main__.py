@@ -67,17 +67,15 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    p = None
     try:
         out = args.out or Path("runs") / f"campaign-{load_campaign(args.file).name}-" \
                                          f"{time.strftime('%Y%m%d-%H%M%S', time.gmtime())}"
         campaign = check(args.file, out, args.resume)  # a bad file or --out exits here, before Ray starts
         # A resumed campaign is planned first (its runs.csv is checked against the runs; a finished
-        # one needs no Ray); a new one once Ray is up, while the workers import the flight code.
+        # one needs no Ray); a new one once Ray is up, while the workers import the flight code (a
+        # combination of keys that fails although each passed alone exits 2 from there).
         p = plan(args.file, out, args.resume, campaign) if args.resume else None
-    except CampaignFileError as err:
-        print(f"{PROG}: configuration error: {err}", file=sys.stderr)
-        return EXIT_USAGE
-    try:
         if p is None or p.todo:
             with ray_cluster(args.workers, args.address) as cpus:
                 p = p or plan(args.file, out, args.resume, campaign)
@@ -87,14 +85,14 @@ def _run(args: argparse.Namespace) -> int:
         else:
             _announce(p)
             write_inputs(p)
-    except CampaignFileError as err:  # a combination of keys each valid alone: nothing flown, nothing written
+    except CampaignFileError as err:  # nothing flown, nothing written
         print(f"{PROG}: configuration error: {err}", file=sys.stderr)
         return EXIT_USAGE
     except EngineError as err:
         print(f"{PROG}: {err}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
-        if p is None:
+        if p is None:  # before the campaign was planned: main says "interrupted"
             raise
         print(f"\n{PROG}: interrupted; {len(p.done)} of {len(p.runset.runs)} runs are in "
               f"{p.out_dir / 'runs.csv'}; --resume --out {p.out_dir} flies the rest", file=sys.stderr)
