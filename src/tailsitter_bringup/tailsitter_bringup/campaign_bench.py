@@ -12,7 +12,7 @@ on a local Ray with 1 worker and again with 2, and prints::
 The campaign is checked, Ray started, the campaign planned and flown in the command line's
 order. A campaign's wall time runs from its first chunk of runs handed to Ray to its last row
 written. Ray's start and the planning after it are printed apart, with the sum of all three
-(what a user waits for). The workers import the flight code as they start, about when Ray's
+(what a user waits for once the campaign is checked). The workers import the flight code as they start, about when Ray's
 start ends, so the planning overlaps their import; what of it outlasts the planning is inside
 the campaign's wall time (the workers' start). A run's own wall time is runs.csv ``wall_time_s``: the
 in-process runner's timer, which covers building the flight from its resolved configuration
