@@ -80,10 +80,11 @@ controller:
     delta_e:               # u2: rotation about body y (east): tilts the thrust north/south
       error: {theta: 1.0, q: 0.133}
       gains: {kp: -2.0, ki: -0.02, kd: 0.0}
-      adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.72, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002,
+      adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.72, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 1.0, ratio_max: 2.0, rate: 0.002,
                    error_energy: {rates: {kp: 0.02, ki: 0.0002, kd: 0.0}, error_scale: 0.05, dead_zone: 0.01, leakage: 0.002}}
                    # b_0 / b_hat (the rls's q/delta_e) gives a weaker elevator its loop gain back; the error energy
                    # (1 % of the tuned kp per sample) is the error-energy law this channel had on its own before
+                   # ratio_min 1: a stronger elevator (the heavier vehicle's, in more propwash) keeps its design gains
       gain_min: {kp: -3.0, ki: -0.03, kd: -0.05}
       gain_max: {kp: -1.0, ki: -0.01, kd: 0.0}
       limits: [-0.4, 0.4]
