@@ -2,7 +2,7 @@
 identifier: the sensitivity is accepted and ignored).
 
 ``FixedPidController(config, airspeed_mps, theta_trim_rad, initial_command, dt_s).step(t, x13,
-sensitivity, air_data)`` returns a :class:`FixedPidOutput` (command, reference, gains,
+sensitivity, air_data, specific_force)`` returns a :class:`FixedPidOutput` (command, reference, gains,
 events): the ``tailsitter_bringup.command_source.CommandSource`` protocol, so the in-process
 loop flies it like the AWPID. :func:`from_phase` is its ``CommandSourceFactory``: the gains
 come from ``fixed_pid.yaml`` beside this file, the setpoints from the phase's
@@ -106,8 +106,9 @@ class FixedPidController:
         self.gains = np.array([(c.kp, c.ki * dt_s, c.kd / dt_s) for c in self.channels])
 
     def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray,
-             air_data: np.ndarray) -> FixedPidOutput:
-        """u(k) at ``t`` (s) from the measured x13 and air data [Va alpha beta]."""
+             air_data: np.ndarray, specific_force: np.ndarray | None = None) -> FixedPidOutput:
+        """u(k) at ``t`` (s) from the measured x13 and air data [Va alpha beta]; the IMU's
+        specific force is accepted and not used (the pitot's Va flies the throttle)."""
         x = np.asarray(x13, dtype=np.float64)
         phi, theta, psi = euler_from_quaternion(x[6:10])
         p, q, r = x[10:13]

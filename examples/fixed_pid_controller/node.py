@@ -8,9 +8,9 @@ the contract of docs/extending.md:
 
 - node name ``awpid``; every endpoint of that row of the topic table, with the table's QoS:
   ``GraphNode`` creates the row's publishers (``wind/estimate`` too, which this controller
-  never publishes), the node its subscriptions (``GraphNode.subscription``); it subscribes
-  ``wnn/sensitivity`` although it ignores it, because the start waits until every endpoint
-  has matched;
+  and ``air_data/estimate``, which this controller never publishes), the node its
+  subscriptions (``GraphNode.subscription``); it subscribes ``wnn/sensitivity`` and ``imu``
+  although it ignores them, because the start waits until every endpoint has matched;
 - a ``ready`` event once they have (``GraphNode.start_ready_check``);
 - for each measured state k and the measured air data of the same stamp: ``actuators``
   stamped with state k's stamp (what the lockstep sim waits for), then ``reference`` and
@@ -51,6 +51,7 @@ class FixedPidNode(ros_io.GraphNode):
         self.subscription(topics.STATE_MEASURED, self._on_state, raw=True)
         self.subscription(topics.AIR_DATA_MEASURED, self._on_air_data, raw=True)
         self.subscription(topics.WNN_SENSITIVITY, lambda _cdr: None, raw=True)
+        self.subscription(topics.IMU, lambda _cdr: None, raw=True)
         self.start_ready_check()
 
     def _on_state(self, cdr: bytes) -> None:

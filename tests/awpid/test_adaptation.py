@@ -31,9 +31,10 @@ def fly(cfg, steps=300):
     controller = Controller(cfg, trim.delta)
     sensitivity = np.random.default_rng(3).normal(scale=0.5, size=(steps, 12, 4))
     x = np.array([0, 0, -10.0, 7.2, 0, 0, 1, 0, 0, 0, 0, 0, 0])
-    commands, gains = [], []
+    commands, gains, u = [], [], trim.delta
     for k in range(steps):
-        out = controller.step(k * DT, x, sensitivity[k], np.array(plant.air_data(x)))
+        out = controller.step(k * DT, x, sensitivity[k], np.array(plant.air_data(x)), plant.specific_force(x, u))
+        u = out.command
         commands.append(out.command)
         gains.append(out.gains)
         x = plant.rk4_step(x, out.command, DT)

@@ -13,6 +13,7 @@ from tailsitter_bringup.flight.config import load_phase
 
 DT = 0.01
 STILL_AIR = np.zeros(3)  # [Va alpha beta] standing or hovering in still air
+LEVEL_FORCE = np.array([0.0, 0.0, -9.81])  # the IMU's specific force in level, unaccelerated flight
 
 
 def linear_sensitivity(plant, x13, delta):
@@ -33,10 +34,12 @@ def fly(phase, x0, u0, seconds, sensitivity=None, preset="default"):
     plant = Plant("vbat")
     controller = Controller(load_phase(phase, preset).controller, u0)
     S = linear_sensitivity(plant, x0, u0) if sensitivity is None else sensitivity
-    x, outs = x0.copy(), []
+    x, outs, u = x0.copy(), [], u0
     for k in range(int(seconds / DT)):
-        out = controller.step(k * DT, x, S(k) if callable(S) else S, np.array(plant.air_data(x)))
+        out = controller.step(k * DT, x, S(k) if callable(S) else S, np.array(plant.air_data(x)),
+                              plant.specific_force(x, u))
         outs.append(out)
+        u = out.command
         x = plant.rk4_step(x, out.command, DT)
     return x, outs
 
@@ -132,10 +135,11 @@ def test_an_uninformative_sensitivity_cannot_destabilise_the_loop():
     noise = np.random.default_rng(5).normal(scale=5.0, size=(1000, 12, 4))
     controller = Controller(cfg, trim.delta)
     x = np.array([0, 0, -10.0, 7.2, 0, 0, 1, 0, 0, 0, 0, 0, 0])
-    gains = []
+    gains, u = [], trim.delta
     for k in range(1000):
-        out = controller.step(k * DT, x, noise[k], np.array(plant.air_data(x)))
+        out = controller.step(k * DT, x, noise[k], np.array(plant.air_data(x)), plant.specific_force(x, u))
         gains.append(out.gains)
+        u = out.command
         x = plant.rk4_step(x, out.command, DT)
     assert -x[2] == pytest.approx(10.0, abs=0.1)
     assert np.linalg.norm(x[3:6]) == pytest.approx(7.2, abs=0.05)
@@ -152,16 +156,16 @@ def test_air_data_of_the_wrong_shape_is_rejected_by_name():
     controller = Controller(load_phase("cruise").controller, np.zeros(4))
     x = np.array([0, 0, -10.0, 7.2, 0, 0, 1, 0, 0, 0, 0, 0, 0])
     with pytest.raises(ValueError, match="air_data"):
-        controller.step(0.0, x, np.zeros((12, 4)), np.array([7.2, 0.0]))
+        controller.step(0.0, x, np.zeros((12, 4)), np.array([7.2, 0.0]), LEVEL_FORCE)
 
 
 def test_the_error_signals_are_named_and_compose_the_channel_errors():
     cfg = load_phase("cruise").controller
     controller = Controller(cfg, np.zeros(4))
     x = np.array([0, 0, -10.0, 7.2, 0, 0, 1, 0, 0, 0, 0.0, 0.02, 0])
-    controller.step(0.0, x, np.zeros((12, 4)), np.array([7.2, 0.0, 0.0]))  # latches h_ref = 10 m
+    controller.step(0.0, x, np.zeros((12, 4)), np.array([7.2, 0.0, 0.0]), LEVEL_FORCE)  # latches h_ref = 10 m
     x[2] = -9.0  # 1 m low
-    out = controller.step(0.01, x, np.zeros((12, 4)), np.array([6.7, 0.0, 0.0]))  # and 0.5 m/s slow (pitot)
+    out = controller.step(0.01, x, np.zeros((12, 4)), np.array([6.7, 0.0, 0.0]), LEVEL_FORCE)  # and 0.5 m/s slow (pitot)
     assert tuple(out.signals) == ERROR_NAMES
     assert out.signals["h"] == 1.0 and out.signals["q"] == -0.02 and out.signals["p"] == 0.0
     Va = 7.2 - out.signals["Va"]  # the filtered airspeed
@@ -183,10 +187,10 @@ def test_reseed_by_channel_name_restarts_only_that_pid():
     air, S = np.array([7.2, 0.0, 0.0]), np.zeros((12, 4))
     controller, twin = Controller(cfg, np.full(4, 0.1)), Controller(cfg, np.full(4, 0.1))
     for c in (controller, twin):
-        c.step(0.0, x, S, air)
+        c.step(0.0, x, S, air, LEVEL_FORCE)
     controller.reseed(["delta_e"], u=[0.05])
     x[11] = 0.3  # a pitch rate: a new error on delta_e (and nowhere else)
-    out, ref = controller.step(0.01, x, S, air), twin.step(0.01, x, S, air)
+    out, ref = controller.step(0.01, x, S, air, LEVEL_FORCE), twin.step(0.01, x, S, air, LEVEL_FORCE)
     e = CHANNELS.index("delta_e")
     assert out.command[e] == 0.05 + out.gains[e, 1] * out.errors[e]  # from 0.05, without the P kick
     assert ref.command[e] != out.command[e]

@@ -7,7 +7,7 @@ from tailsitter_sim import Plant, trim_level
 from tailsitter_sim.ros.params import flatten
 
 from tailsitter_awpid import Controller
-from tailsitter_awpid.config import CHANNELS, WindEstimator, is_live
+from tailsitter_awpid.config import CHANNELS, AirDataEstimator, WindEstimator, is_live
 from tailsitter_bringup.flight.config import load_phase
 
 DT = 0.01
@@ -29,7 +29,8 @@ class Cruise:
         self.k = 0
 
     def step(self):
-        out = self.controller.step(self.k * DT, self.x, self.S, np.array(self.plant.air_data(self.x)))
+        out = self.controller.step(self.k * DT, self.x, self.S, np.array(self.plant.air_data(self.x)),
+                                   self.plant.specific_force(self.x, self.controller.pid.u))
         self.x = self.plant.rk4_step(self.x, out.command, DT)
         self.k += 1
         return out
@@ -152,6 +153,8 @@ def test_what_may_change_in_flight(phase, preset):
     channel_fixed = {f"channels.{ch}.{f}" for ch in CHANNELS for f in per_channel}
     error_terms = {name for name in fixed if ".error." in name}  # the error weights, one name each
     observer = {f"wind.{name}" for name in WindEstimator.model_fields}  # built once: the wind observer
+    if cfg.air_data is not None:  # and the air-data estimator
+        observer |= {f"air_data.{name}" for name in AirDataEstimator.model_fields}
     assert fixed == {"dt_s", "gravity_mps2", "guidance.kind"} | observer | (channel_fixed - {
         f"channels.{ch}.error" for ch in CHANNELS}) | error_terms
     assert is_live(cfg, "channels.delta_e.gains.kp")

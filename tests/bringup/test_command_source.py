@@ -11,6 +11,7 @@ from tailsitter_bringup.flight.config import load_phase
 
 U0 = np.array([0.0, -0.05, 0.4, 0.0])
 LEVEL = np.array([0.0, 0.0, -10.0, 7.2, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+LEVEL_FORCE = np.array([0.0, 0.0, -9.81])  # the IMU in level, unaccelerated flight
 
 
 def test_a_factory_is_loaded_by_name():
@@ -33,7 +34,7 @@ def test_a_bad_factory_name_is_named(spec, named):
 def test_the_awpid_factory_is_the_phase_controller():
     source = awpid(load_phase("cruise"), U0)
     assert isinstance(source, Controller) and isinstance(source, CommandSource)
-    assert isinstance(source.step(0.0, LEVEL, np.zeros((12, 4)), np.array([7.2, 0.0, 0.0])),
+    assert isinstance(source.step(0.0, LEVEL, np.zeros((12, 4)), np.array([7.2, 0.0, 0.0]), LEVEL_FORCE),
                       CommandOutput)
     with pytest.raises(ValueError, match="identification: no controller"):
         awpid(load_phase("identification"), U0)
@@ -42,7 +43,7 @@ def test_the_awpid_factory_is_the_phase_controller():
 def test_the_example_is_a_command_source_for_cruise_phases_only():
     source = example.from_phase(load_phase("cruise"), U0)
     assert isinstance(source, CommandSource)
-    out = source.step(0.0, LEVEL, np.zeros((12, 4)), np.array([7.2, 0.0, 0.0]))
+    out = source.step(0.0, LEVEL, np.zeros((12, 4)), np.array([7.2, 0.0, 0.0]), LEVEL_FORCE)
     assert isinstance(out, CommandOutput)
     assert out.command.shape == (4,) and out.reference.shape == (13,) and out.gains.shape == (4, 3)
     assert np.all(np.isfinite(out.command)) and out.events == ()

@@ -68,9 +68,7 @@ def test_mission_succeeds_nominal():
 # Seeds 1-4 of light turbulence + noise; the known misses stay failing in their verdicts
 # (README, Flight results; docs/control.md, Limits). strict: the day one passes, its test
 # fails until the mark is removed.
-MISSES = {
-    ("cruise", 4): "rms_airspeed_error 0.210 m/s > 0.2 (too fast while the throttle sits at 0; docs/control.md, Limits)",
-}
+MISSES: dict[tuple[str, int], str] = {}  # none today (the cruise's seed 4 passes since the air-data estimator)
 
 
 def _turbulent_case(phase, seed):

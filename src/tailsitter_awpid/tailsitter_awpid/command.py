@@ -3,7 +3,7 @@ mission's :class:`~.mission.MissionController` (guidance kind ``mission``), or i
 identification phase the open-loop excitation around u(-1). The in-process flight and the
 awpid node both build theirs here, so they make the same choice and the same numbers.
 
-A command source has ``step(t, x13, sensitivity, air_data)`` -> an output with ``command``
+A command source has ``step(t, x13, sensitivity, air_data, specific_force)`` -> an output with ``command``
 (4,), ``reference`` (13,) and ``gains`` (4, 3) (both None in open loop) and ``events`` (names).
 """
 from __future__ import annotations
@@ -34,7 +34,8 @@ class ExcitationSource:
     def __init__(self, config: ExcitationConfig, u_trim: np.ndarray, seed: int) -> None:
         self.config, self.u_trim, self.seed = config, np.array(u_trim, dtype=float), int(seed)
 
-    def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray, air_data: np.ndarray) -> OpenLoopOutput:
+    def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray, air_data: np.ndarray,
+             specific_force: np.ndarray | None = None) -> OpenLoopOutput:
         return OpenLoopOutput(excitation_command(t, self.u_trim, self.config, self.seed))
 
 

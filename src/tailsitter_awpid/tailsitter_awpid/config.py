@@ -10,7 +10,7 @@ path is live when every model along it lists the next key. Live: gains, learning
 bounds, windup memory, sensitivity clip, airspeed filter, and every guidance setpoint, gain and
 limit. Fixed at construction (a change is refused): dt_s, gravity, a channel's error
 composition, actuator limits, sensitivity output and sign, zero_error_history, the adaptation
-law and the guidance kind. A field not listed is fixed, so a new one is refused in flight
+law, the guidance kind, the wind observer and the air-data estimator. A field not listed is fixed, so a new one is refused in flight
 until its consumer handles a change.
 """
 from __future__ import annotations
@@ -35,7 +35,7 @@ pn pe pd: NED position (m); u v w: body FRD velocity (m/s); p q r: body rates (r
 phi theta psi: body-axis components (about body x, y, z) of the quaternion attitude error
 (rad), equal to the Euler-angle errors for small errors in level flight and free of the
 Euler singularity at theta = 90 deg; Va: airspeed (m/s, the measured air data through
-airspeed.ComplementaryAirspeed); h: altitude (m); E: specific total energy as a height (m),
+airspeed.ComplementaryAirspeed, or air_data.AirDataEKF with ``air_data``); h: altitude (m); E: specific total energy as a height (m),
 (h_ref - h) + (Va_ref^2 - Va^2) / (2 g), what TECS's throttle tracks; hdot: climb rate (m/s,
 up positive, NED -vd), the vertical speed whatever the attitude (body u is the climb rate
 only in hover).
@@ -241,6 +241,37 @@ class WindEstimator(StrictModel):
     filter_s: float = Field(1.0, gt=0, description="s, time constant of the estimate (hover: of the observer's double pole)")
     hover_drag_per_mass_per_m: float = Field(
         0.3, gt=0, description="1/m, k of |a_w| = k |w|^2 in hover (vbat broadside: 0.45 N/(m/s)^2 / 1.5 kg)")
+
+
+class AirDataEstimator(StrictModel):
+    """``controller.air_data``: the airspeed from the pitot and vanes fused with the IMU's
+    specific force through the vehicle's force model (air_data.py, an extended Kalman filter).
+    Absent: the complementary pitot / ground-speed filter of ``airspeed_filter_s`` (airspeed.py).
+
+    The noises are the sensors'; the gust rates are the process noise of the air-relative
+    velocity (body x, y, z), what the wind's rate of change adds per square root of a second
+    (a Dryden gust of intensity sigma and scale L at airspeed V: sigma sqrt(2 V / L))."""
+
+    vehicle: str = Field(min_length=1, description="the vehicle file whose force model (eq 13, B&M 4.9-4.11) it uses")
+    pitot_noise_mps: float = Field(gt=0, description="m/s, standard deviation of the pitot's airspeed per sample")
+    vane_noise_rad: float = Field(gt=0, description="rad, standard deviation of the vanes' alpha and beta per sample")
+    accel_noise_mps2: float = Field(gt=0, description="m/s^2, standard deviation of the specific force per axis and sample")
+    gust_rate_mps_per_sqrt_s: tuple[float, float, float] = Field(
+        description="m/s per sqrt(s): random-walk intensity of the air-relative velocity, body x, y, z")
+    scale_drift_per_sqrt_s: float = Field(
+        ge=0, description="1 per sqrt(s): random-walk intensity of the model's mass and thrust scales")
+    initial_scale_sigma: float = Field(ge=0, description="1, standard deviation of the scales at the start (1)")
+    fault_window_s: float = Field(gt=0, description="s, time constant of the low-pass of the pitot's innovation")
+    fault_threshold_sigma: float = Field(
+        gt=0, description="the low-passed innovation beyond this many of its standard deviations: the model is off")
+    fault_scale_rate_per_sqrt_s: float = Field(
+        ge=0, description="1 per sqrt(s): the scales' random-walk intensity while the model is off")
+
+    @model_validator(mode="after")
+    def _positive_gust_rates(self) -> "AirDataEstimator":
+        if min(self.gust_rate_mps_per_sqrt_s) <= 0:
+            raise ValueError(f"gust_rate_mps_per_sqrt_s: each must be > 0, got {self.gust_rate_mps_per_sqrt_s}")
+        return self
 
 
 class HoverWind(StrictModel):
@@ -566,10 +597,12 @@ class Mode(StrictModel):
     """One flight mode of the mission: its guidance, the channel set that flies it (a name of
     controller.channel_sets, or ``default`` for controller.channels), its wind estimator
     (None: controller.wind; hover modes estimate from the hover force, level flight from the
-    air data) and its timeout (s from entering the mode; reaching it aborts the mission)."""
+    air data), its airspeed estimator (None: controller.air_data) and its timeout (s from
+    entering the mode; reaching it aborts the mission)."""
 
     channels: str = "default"
     wind: WindEstimator | None = None
+    air_data: AirDataEstimator | None = None
     timeout_s: float = Field(gt=0)
 
 
@@ -648,6 +681,7 @@ class AbortMode(StrictModel):
 
     channels: str = "default"
     wind: WindEstimator | None = None
+    air_data: AirDataEstimator | None = None
     guidance: HoverHoldGuidance
 
 
@@ -705,6 +739,8 @@ class ControllerConfig(StrictModel):
         gt=0, description="|d(y_hat)/d(u)| is clipped to this before it drives adaptation"
     )
     wind: WindEstimator = WindEstimator()
+    air_data: AirDataEstimator | None = Field(
+        None, description="the IMU-fused airspeed estimator (air_data.py); None: the complementary filter")
     guidance: Guidance
     channels: Channels
     live_fields: ClassVar[frozenset[str]] = frozenset(
@@ -743,6 +779,15 @@ class ControllerConfig(StrictModel):
                                 f"last leg's straight {last.length:.1f} m ({where}.waypoints)")
         if problems:
             raise ValueError("; ".join(problems))
+
+    def air_data_vehicles(self) -> dict[str, str]:
+        """The vehicle each air-data estimator's model is of, by its dotted path (``air_data``,
+        ``guidance.<mode>.air_data`` in a mission); empty without an estimator."""
+        found = {} if self.air_data is None else {"air_data": self.air_data.vehicle}
+        if isinstance(self.guidance, MissionGuidance):
+            found.update({f"guidance.{name}.air_data": mode.air_data.vehicle
+                          for name, mode in self.guidance.modes().items() if mode.air_data is not None})
+        return found
 
     def channels_named(self, name: str) -> Channels:
         """controller.channels for ``default``, else channel_sets[name]."""

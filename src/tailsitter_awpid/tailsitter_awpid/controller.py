@@ -15,6 +15,7 @@ from pydantic import ValidationError
 from tailsitter_sim.validation import error_lines
 
 from .adaptation import make_laws
+from .air_data import AirDataEKF
 from .airspeed import ComplementaryAirspeed
 from .attitude import attitude_error, rotate, rotate_inverse
 from .config import CHANNELS, Y12_NAMES, ControllerConfig, changed_paths
@@ -40,6 +41,8 @@ class ControllerOutput:
     signals: the error signals by name (ERROR_NAMES order; reference minus measurement, units
         of config.ERROR_NAMES) from which the channel errors were composed.
     wind_ned: (3,) the wind estimate the guidance used (wind.py; m/s, NED).
+    air_data: (3,) the air data the guidance used, [Va alpha beta] (m/s, rad): the air-data
+        estimator's (air_data.py), or the filtered Va and the vanes' angles without one.
     """
 
     command: np.ndarray
@@ -49,6 +52,7 @@ class ControllerOutput:
     events: tuple[str, ...] = ()
     signals: Mapping[str, float] | None = None
     wind_ned: np.ndarray | None = None  # (3,) the wind estimate (m/s, NED, where the air moves to)
+    air_data: np.ndarray | None = None  # (3,) [Va alpha beta] the step flew on (m/s, rad)
 
 
 def _memory_factors(config: ControllerConfig) -> list[float]:
@@ -88,6 +92,8 @@ class Controller:
         )
         self.guidance = make_guidance(config.guidance, config.gravity_mps2, config.dt_s)
         self.airspeed = ComplementaryAirspeed(config.airspeed_filter_s, config.dt_s)
+        self.air_data = None if config.air_data is None else AirDataEKF(config.air_data, config.dt_s)
+        self.Va_estimate: float | None = None  # m/s, the airspeed the last step flew on
         self.wind = make_wind_estimator(config.wind, config.gravity_mps2, config.dt_s)
         self._motor_cut = False
 
@@ -170,18 +176,27 @@ class Controller:
         return np.array(errors)
 
     def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray,
-             air_data: np.ndarray) -> ControllerOutput:
+             air_data: np.ndarray, specific_force: np.ndarray | None = None) -> ControllerOutput:
         """u(k) at time ``t`` (s) from the measured state x13 (see docs/architecture.md), the
-        (12, 4) identifier sensitivity d(y_hat)/d(u) and the measured air data
-        ``air_data`` = [Va alpha beta] (m/s, rad, rad; ``Simulator.measured_air_data()``)."""
+        (12, 4) identifier sensitivity d(y_hat)/d(u), the measured air data
+        ``air_data`` = [Va alpha beta] (m/s, rad, rad; ``Simulator.measured_air_data()``) and
+        the IMU's ``specific_force`` (3,) (m/s^2, body FRD; ``Simulator.imu()[1]``), which
+        only the air-data estimator reads (``config.air_data``; None without one)."""
         if getattr(air_data, "shape", None) != (3,):
             raise ValueError(f"air_data must be an array [Va alpha beta] of shape (3,), got {air_data!r}")
+        if self.air_data is not None and getattr(specific_force, "shape", None) != (3,):
+            raise ValueError(f"specific_force must be an array [fx fy fz] of shape (3,), got {specific_force!r}")
         pn, pe, pd, u, v, w, e0, e1, e2, e3, p, q, r = x13.tolist()
         air = air_data.tolist()  # [Va alpha beta] as floats
         Va_measured, alpha = air[0], air[1]
-        Va = self.airspeed.update(Va_measured, math.sqrt(u * u + v * v + w * w))
         n = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3)
         e = (e0 / n, e1 / n, e2 / n, e3 / n)
+        if self.air_data is None:
+            Va = self.airspeed.update(Va_measured, math.sqrt(u * u + v * v + w * w))
+        else:  # the command that acted since the last step: this controller's last output
+            u_acted = self.pid.u
+            Va = self.air_data.update(air, specific_force, e, (p, q, r), float(u_acted[1]), float(u_acted[2]))
+        self.Va_estimate = Va
         p_ned = (pn, pe, pd)
         v_ned = rotate(e, (u, v, w))
         wind = self.wind.update(v_ned, e, air)
@@ -208,4 +223,4 @@ class Controller:
             command = self.pid.u.copy()
         reference = np.array((*ref.p_ned, *v_ref, *ref.e, 0.0, 0.0, 0.0))
         return ControllerOutput(command, reference, self.pid.gains.copy(), errors, events, signals,
-                                np.array(wind.wind_ned))
+                                np.array(wind.wind_ned), np.array((Va, air[1], air[2])))

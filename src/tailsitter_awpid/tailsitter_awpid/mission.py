@@ -58,7 +58,7 @@ def belly_heading(e) -> float:
 
 
 class MissionController:
-    """The mission's command source: ``step(t, x13, sensitivity, air_data)`` like Controller's,
+    """The mission's command source: ``step(t, x13, sensitivity, air_data, specific_force)`` like Controller's,
     returning :class:`MissionOutput`. ``config.guidance`` is a config.MissionGuidance."""
 
     def __init__(self, config: ControllerConfig, initial_command: np.ndarray) -> None:
@@ -90,7 +90,8 @@ class MissionController:
         elif key == ABORT:
             guidance = guidance.model_copy(update={"target": None})
         return self.config.model_copy(update={"guidance": guidance, "channels": self.config.channels_named(mode.channels),
-                                              "wind": mode.wind or self.config.wind, "channel_sets": {}})
+                                              "wind": mode.wind or self.config.wind,
+                                              "air_data": mode.air_data or self.config.air_data, "channel_sets": {}})
 
     def _enter(self, key: str, command: np.ndarray, e=None) -> None:
         """Fly mode ``key`` from the next step, from ``command`` and the attitude ``e`` (None:
@@ -161,12 +162,13 @@ class MissionController:
             return ("landing" if self._settled(t, ok, mode.settle_s) else None), None
         return None, None
 
-    def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray, air_data: np.ndarray) -> MissionOutput:
+    def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray, air_data: np.ndarray,
+             specific_force: np.ndarray | None = None) -> MissionOutput:
         """u(k) from the active mode's controller (Controller.step's arguments), then the
         mode's exit conditions on the measured state."""
         events, self._pending = self._pending, []
         flying = self.mode
-        out = self.controller.step(t, x13, sensitivity, air_data)
+        out = self.controller.step(t, x13, sensitivity, air_data, specific_force)
         events.extend(out.events)
         if self.key == "fixed_wing" and self.controller.guidance.path.index != self._segment:
             path = self.controller.guidance.path
@@ -177,11 +179,11 @@ class MissionController:
         v_ned = rotate(tuple(e.tolist()), tuple(x13[3:6].tolist()))
         if self._t0 is None:
             self._t0, self._h0 = t, -p_ned[2]
-        Va = float(np.linalg.norm(x13[3:6])) + self.controller.airspeed.wind_along  # the filtered Va it flew on
+        Va = self.controller.Va_estimate  # the airspeed the step flew on
         key, reason = self._next(t, p_ned, v_ned, Va, float(air_data[1]))
         if reason is not None:
             self._abort(reason, out.command, tuple(e.tolist()))
         elif key is not None:
             self._enter(key, out.command, tuple(e.tolist()))
         return MissionOutput(out.command, out.reference, out.gains, out.errors, tuple(events), out.signals,
-                             out.wind_ned, flying)
+                             out.wind_ned, out.air_data, flying)

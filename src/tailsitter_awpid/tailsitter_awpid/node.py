@@ -1,18 +1,19 @@
-"""The ``awpid`` node: adaptive wavelet PID from ``state/measured``, ``air_data/measured``
-and ``wnn/sensitivity``.
+"""The ``awpid`` node: adaptive wavelet PID from ``state/measured``, ``air_data/measured``,
+``imu`` and ``wnn/sensitivity``.
 
 ``ros2 run tailsitter_awpid awpid --ros-args --params-file awpid.yaml``
 
-For measured state k, the measured air data stamped like it and the identifier's sensitivity
-for k it calls ``controller.step(t_k, x13_meas, sensitivity, air_data)`` and publishes
-``actuators`` (u(k), stamped with state k's stamp, which is what the sim waits for),
-``reference``, ``awpid/gains`` and ``wind/estimate`` (stamped like state k); controller events go to ``events`` with
+For measured state k, the measured air data and the IMU's specific force stamped like it and
+the identifier's sensitivity for k it calls ``controller.step(t_k, x13_meas, sensitivity,
+air_data, specific_force)`` and publishes ``actuators`` (u(k), stamped with state k's stamp,
+which is what the sim waits for), ``reference``, ``awpid/gains``, ``wind/estimate`` and
+``air_data/estimate`` (stamped like state k); controller events go to ``events`` with
 ``origin: controller`` and the step k. A mission's command source names the mode each step
 flew in (``mode``); each change is published on ``mode`` (std_msgs/String, transient local,
 depth 1: a late subscriber gets the current mode).
 
-Air data is paired with its state by stamp (the sim publishes it just before the state; either
-may arrive first). ``Float64MultiArray`` has no header, so states and sensitivities are paired
+Air data and IMU are paired with their state by stamp (the sim publishes the air data just
+before the state and the IMU just after it; any may arrive first). ``Float64MultiArray`` has no header, so states and sensitivities are paired
 first-in first-out. That is exact in lockstep, where the sim publishes state k+1 only after
 u(k), so at most one state and one sensitivity are ever in flight; in real time a dropped
 message would shift the pairing, which the reliable QoS of the table prevents.
@@ -40,8 +41,9 @@ class ControllerCore(Protocol):
     def time_of(self, stamp_ns: int) -> float:
         """The controller time t_k (s) of a state stamp, exactly as the in-process runner."""
 
-    def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray, air_data: np.ndarray):
-        """``air_data``: measured [Va alpha beta]; -> object with ``command`` (4,), ``reference`` (13,) and ``gains`` (4, 3) (both
+    def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray, air_data: np.ndarray,
+             specific_force: np.ndarray):
+        """``air_data``: measured [Va alpha beta]; ``specific_force``: the IMU's (3,); -> object with ``command`` (4,), ``reference`` (13,) and ``gains`` (4, 3) (both
         None in open loop), ``events`` (names) and, from a mission, ``mode`` (the mode's name)."""
 
     def warm_up(self) -> None:
@@ -80,10 +82,13 @@ class PhaseCommandCore:
 
     def warm_up(self) -> None:
         level = np.array([0.0] * 6 + [1.0, 0.0, 0.0, 0.0] + [0.0] * 3)  # at rest, level
-        copy.deepcopy(self.source).step(0.0, level, np.zeros((12, 4)), np.zeros(3))
+        source = copy.deepcopy(self.source)
+        for k in range(2):  # the air-data estimator's compiled update runs from the second step
+            source.step(0.01 * k, level, np.zeros((12, 4)), np.array([7.2, 0.0, 0.0]), np.array([0.0, 0.0, -9.81]))
 
-    def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray, air_data: np.ndarray):
-        return self.source.step(t, x13, sensitivity, air_data)
+    def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray, air_data: np.ndarray,
+             specific_force: np.ndarray):
+        return self.source.step(t, x13, sensitivity, air_data, specific_force)
 
 
 def _sensitivity_from_cdr(cdr: bytes) -> np.ndarray:
@@ -99,9 +104,11 @@ class AwpidNode(ros_io.GraphNode):
         self.subscription(topics.STATE_MEASURED, self._on_state, raw=True)
         self.subscription(topics.WNN_SENSITIVITY, self._on_sensitivity, raw=True)
         self.subscription(topics.AIR_DATA_MEASURED, self._on_air_data, raw=True)
+        self.subscription(topics.IMU, self._on_imu, raw=True)
         self._states: collections.deque = collections.deque()
         self._sensitivities: collections.deque = collections.deque()
         self._air_data: dict[int, np.ndarray] = {}  # stamp ns -> measured [Va alpha beta]
+        self._specific_force: dict[int, np.ndarray] = {}  # stamp ns -> the IMU's specific force
         from . import live
         target = self.core.live_target
         self.live = LiveParameters(self, target, live.live_names(target), live.apply,
@@ -126,19 +133,28 @@ class AwpidNode(ros_io.GraphNode):
             self._air_data[stamped[0]] = stamped[1]
             self._drain()
 
+    def _on_imu(self, cdr: bytes) -> None:
+        stamped = self.decoded(topics.IMU, ros_io.specific_force_from_imu_cdr, cdr)
+        if stamped is not None:
+            self._specific_force[stamped[0]] = stamped[1]
+            self._drain()
+
     def _drain(self) -> None:
-        while self._states and self._sensitivities and self._states[0][0] in self._air_data:
+        while (self._states and self._sensitivities and self._states[0][0] in self._air_data
+               and self._states[0][0] in self._specific_force):
             stamp, x13 = self._states.popleft()
             sensitivity = self._sensitivities.popleft()
             air_data = self._air_data.pop(stamp)
+            specific_force = self._specific_force.pop(stamp)
             t = self.core.time_of(stamp)
             self.live.before_step(stamp)
-            out = self.core.step(t, x13, sensitivity, air_data)
+            out = self.core.step(t, x13, sensitivity, air_data, specific_force)
             self.publish(topics.ACTUATORS, out.command, stamp)
             if out.reference is not None:  # observers only: after the command
                 self.publish(topics.REFERENCE, out.reference, stamp)
                 self.publish(topics.AWPID_GAINS, out.gains, stamp)
                 self.publish(topics.WIND_ESTIMATE, out.wind_ned, stamp)
+                self.publish(topics.AIR_DATA_ESTIMATE, out.air_data, stamp)
             for name in out.events:
                 self.event(name, t, origin=topics.CONTROLLER_ORIGIN,
                            step=ros_io.step_of_stamp(stamp, self.core.rate_hz))

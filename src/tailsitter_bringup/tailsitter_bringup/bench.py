@@ -36,8 +36,8 @@ def component_costs(phase: str, calls: int = 2000) -> dict[str, float]:
     for name, identifier in flight.identifiers.identifiers.items():
         timed[f"identifier {name}"] = lambda identifier=identifier: identifier.update(u0, y)
     if flight.cfg.controller is not None:
-        sensitivity, air = np.zeros((12, 4)), sim.measured_air_data()
-        timed["controller"] = lambda: flight.source.step(0.0, x, sensitivity, air)
+        sensitivity, air, force = np.zeros((12, 4)), sim.measured_air_data(), sim.imu()[1]
+        timed["controller"] = lambda: flight.source.step(0.0, x, sensitivity, air, force)
     timed["sim step"] = lambda: sim.step(u0)
     costs = {}
     for label, call in timed.items():

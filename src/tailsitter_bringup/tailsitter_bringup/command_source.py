@@ -2,12 +2,12 @@
 
 The in-process loop (docs/architecture.md) calls, at every step k,
 
-    out = source.step(t_k, x13_meas_k, sensitivity_k, air_data_meas_k)
+    out = source.step(t_k, x13_meas_k, sensitivity_k, air_data_meas_k, specific_force_k)
 
 and flies ``out.command``; the AWPID :class:`tailsitter_awpid.Controller` is one. A controller
 of your own flies beside it through the same two names (docs/extending.md):
 
-- :class:`CommandSource`: ``step(t, x13, sensitivity, air_data) -> CommandOutput``;
+- :class:`CommandSource`: ``step(t, x13, sensitivity, air_data, specific_force) -> CommandOutput``;
 - :data:`CommandSourceFactory`: ``factory(cfg, initial_command) -> CommandSource``, called
   once per flight with the resolved phase and u(-1), the (4,) command the plant was trimmed
   with (``flight.flight.initial_command``); :func:`awpid` is the project's.
@@ -52,10 +52,11 @@ class CommandSource(Protocol):
     """One command per step, from the measured state and what the identifier knows."""
 
     def step(self, t: float, x13: np.ndarray, sensitivity: np.ndarray,
-             air_data: np.ndarray) -> CommandOutput:
+             air_data: np.ndarray, specific_force: np.ndarray) -> CommandOutput:
         """u(k) at ``t`` = k / rate_hz (s) from the measured x13 (``Simulator.measured_x13``),
-        the drive identifier's (12, 4) sensitivity d(y_hat)/d(u) for this step and the
-        measured air data [Va alpha beta] (m/s, rad, rad). Called once per step, in order."""
+        the drive identifier's (12, 4) sensitivity d(y_hat)/d(u) for this step, the
+        measured air data [Va alpha beta] (m/s, rad, rad) and the IMU's specific force
+        [ax ay az] (m/s^2, body FRD; ``Simulator.imu()[1]``). Called once per step, in order."""
 
 
 CommandSourceFactory = Callable[["PhaseConfig", np.ndarray], CommandSource]

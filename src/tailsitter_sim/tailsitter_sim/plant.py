@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import dynamics
+from . import dynamics, stepping
 from .frames import as_vector
 from .params import pack_vehicle
 from .vehicle import Vehicle, load_vehicle
@@ -50,6 +50,11 @@ class Plant:
     def rk4_step(self, x13, delta, dt: float, wind_ned=(0.0, 0.0, 0.0), gust_body=_ZERO3) -> np.ndarray:
         """x13 after one RK4 step of dt seconds with delta, wind and gust held (quaternion renormalised)."""
         return dynamics.rk4_step(*_inputs(x13, delta, wind_ned, gust_body), self.params, float(dt))
+
+    def specific_force(self, x13, delta, wind_ned=(0.0, 0.0, 0.0)) -> np.ndarray:
+        """(3,) specific force (non-gravitational force / mass, m/s^2, body FRD) in the air: what an IMU reads."""
+        x, d, w, _ = _inputs(x13, delta, wind_ned, _ZERO3)
+        return stepping.specific_force(x, d, w, self.params, False)
 
     def air_data(self, x13, wind_ned=(0.0, 0.0, 0.0), gust_body=_ZERO3) -> tuple[float, float, float]:
         """(Va m/s, alpha rad, beta rad) of the state in the given wind."""

@@ -238,7 +238,7 @@ SIGNALS: dict[str, Signal] = table(
            Publication(_under("euler"), _VECTOR3, (SIM,), (RECORDER,), frame_id=WORLD_FRAME)),
     Signal("imu", "1, rad/s, m/s^2", (("imu", IMU_NAMES),),
            "measured attitude quaternion, body rates and specific force in base_link_frd",
-           Publication(_under("imu"), "sensor_msgs/msg/Imu", (SIM,), (RECORDER,))),
+           Publication(_under("imu"), "sensor_msgs/msg/Imu", (SIM,), (AWPID, RECORDER))),
     Signal("air_data", "m/s, rad, rad", AIR_DATA_AXES,
            "true air data relative to wind and gusts: x = Va, y = alpha, z = beta; the record "
            "keeps Va (the metrics' airspeed)",
@@ -270,6 +270,11 @@ SIGNALS: dict[str, Signal] = table(
            "the controller's wind estimate at t_k (where the air moves to; tailsitter_awpid.wind)",
            Publication(_under("wind/estimate"), _VECTOR3, (AWPID,), (RECORDER,), frame_id=WORLD_FRAME),
            record=True),
+    Signal("air_data_estimate", "m/s, rad, rad", AIR_DATA_AXES,
+           "the air data the controller flew on at t_k: x = Va (the pitot fused with the IMU by "
+           "tailsitter_awpid.air_data, or the filtered pitot without it), y = alpha, z = beta (the vanes)",
+           Publication(_under("air_data/estimate"), _VECTOR3, (AWPID,), (RECORDER,), frame_id=BODY_FRAME),
+           record=True),
     Signal("gains", "per-sample gains of eq 32", GAIN_AXES, "kp ki kd of each channel used for u(k), as they adapt",
            Publication(_under("awpid/gains"), _ARRAY, (AWPID,), (RECORDER,), stamped_with=_under("reference")),
            record=True),
@@ -282,4 +287,4 @@ SIGNALS: dict[str, Signal] = table(
 
 RECORDED: dict[str, Signal] = recorded(SIGNALS)
 """The signals the in-process record keeps, by record name (t, x_true, x_meas, Va, commands,
-estimates, reference, wind_estimate, gains)."""
+estimates, reference, wind_estimate, air_data_estimate, gains)."""

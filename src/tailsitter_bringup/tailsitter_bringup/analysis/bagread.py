@@ -40,7 +40,7 @@ from tailsitter_bringup.flight.metrics import FlightRecord
 from tailsitter_sim.frames import STATE_NAMES, state12_from_x13
 from tailsitter_sim.ros import topics
 from tailsitter_sim.ros.topics import (
-    ACTUATORS, AIR_DATA, AIR_DATA_MEASURED, AWPID_GAINS, CLOCK, EULER, EVENTS,
+    ACTUATORS, AIR_DATA, AIR_DATA_ESTIMATE, AIR_DATA_MEASURED, AWPID_GAINS, CLOCK, EULER, EVENTS,
     FLIGHT_EVENT_ORIGINS, IDENTIFIER_COUNTERS_EVENT, IDENTIFIER_NAMES, PARAMETER_EVENT, REFERENCE,
     SIM, STATE, STATE_MEASURED, WIND_ESTIMATE, WNN_ERROR, WNN_ESTIMATE, WNN_SENSITIVITY, identifier_estimate,
     parameter_event_name,
@@ -150,7 +150,7 @@ class RunData:
     from its layout. The attributes name the project's topics (None for a topic the bag does
     not have): ``state``, ``measured``, ``estimate``, ``reference``, ``euler`` (phi theta psi,
     rad), ``actuators``, ``air_data``, ``measured_air_data`` (Va alpha beta), ``gains``,
-    ``wnn_error``, ``sensitivity``, ``wind_estimate``; ``identifier_estimates`` per identifier
+    ``wnn_error``, ``sensitivity``, ``wind_estimate``, ``air_data_estimate``; ``identifier_estimates`` per identifier
     name its exact y_hat(k) (12, paper state order).
     """
 
@@ -172,6 +172,7 @@ class RunData:
     air_data = _recorded_topic(AIR_DATA, "true Va alpha beta (m/s, rad)")
     measured_air_data = _recorded_topic(AIR_DATA_MEASURED, "measured Va alpha beta (m/s, rad)")
     wind_estimate = _recorded_topic(WIND_ESTIMATE, "the controller's wind estimate x y z (NED, m/s)")
+    air_data_estimate = _recorded_topic(AIR_DATA_ESTIMATE, "the controller's Va alpha beta (m/s, rad)")
 
     @property
     def identifier_estimates(self) -> dict[str, Series]:

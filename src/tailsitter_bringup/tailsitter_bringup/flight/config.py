@@ -255,6 +255,10 @@ class PhaseConfig(StrictModel):
             raise ValueError(f"{self.phase}: needs a 'controller' section")
         elif abs(self.controller.dt_s * self.sim.rate_hz - 1.0) > 1e-9:
             raise ValueError(f"controller.dt_s {self.controller.dt_s} differs from 1 / sim.rate_hz {1 / self.sim.rate_hz}")
+        else:
+            for path, vehicle in self.controller.air_data_vehicles().items():
+                if vehicle != self.vehicle:  # the flight computer's model is of the vehicle it flies
+                    raise ValueError(f"controller.{path}.vehicle: {vehicle!r} is not the phase's vehicle {self.vehicle!r}")
         check_update_periods(self.identifiers.run, self.sim.rate_hz, "identifiers.run")
         if round(self.duration_s * self.sim.rate_hz) < 1:
             raise ValueError(f"duration_s {self.duration_s} s is shorter than one step "

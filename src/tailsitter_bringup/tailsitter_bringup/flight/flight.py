@@ -3,9 +3,9 @@
 One :meth:`Flight.step` is one sim step k, in the order the lockstep ROS graph follows
 (docs/architecture.md):
 
-    x_meas = sim.measured_x13(); air = sim.measured_air_data()
+    x_meas = sim.measured_x13(); air = sim.measured_air_data(); f = sim.imu()[1]
     est    = identifiers.update(u(k-1), y12(x_meas))        # every identifier run
-    out    = source.step(t_k, x_meas, est[drive].sensitivity, air)
+    out    = source.step(t_k, x_meas, est[drive].sensitivity, air, f)
     sim.step(out.command)                                   # over [t_k, t_k+1)
 
 Hooks act at the step boundaries (:class:`Hook`): ``before_step`` (faults, parameter changes:
@@ -98,6 +98,7 @@ PRODUCERS: dict[str, Callable[..., object]] = {
     "reference": attrgetter("output.reference"),
     "gains": attrgetter("output.gains"),
     "wind_estimate": lambda s: getattr(s.output, "wind_ned", None),
+    "air_data_estimate": lambda s: getattr(s.output, "air_data", None),
     "estimates": lambda identifier: lambda s: s.identifiers[identifier].y_hat,
 }
 """Record name -> its value in a step (None: not produced), ``(step)`` or, for a
@@ -172,7 +173,7 @@ class Flight:
         if new:
             events.extend((t, kind) for kind in new)
         output = step.output = self.source.step(t, x, step.identifiers[self.drive].sensitivity,
-                                                step.air_data)
+                                                step.air_data, sim.imu()[1])
         if by_controller:
             events.extend((t, name) for name in by_controller)
             by_controller.clear()

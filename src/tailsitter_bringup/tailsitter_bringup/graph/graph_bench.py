@@ -55,11 +55,12 @@ class _Output:
     reference: np.ndarray
     gains: np.ndarray
     wind_ned: np.ndarray
+    air_data: np.ndarray
     events: tuple = ()
 
 
 _CONSTANT = _Output(np.zeros(12), np.zeros(12), np.zeros((12, 4)), np.zeros(4), _HOVER_X13,
-                    np.ones((4, 3)), _ZERO3)
+                    np.ones((4, 3)), _ZERO3, _ZERO3)
 
 
 class NullCore:
@@ -114,7 +115,7 @@ class NullCore:
     def time_of(self, stamp_ns: int) -> float:
         return stamp_ns / NS_PER_S
 
-    def step_controller(self, t, x13, sensitivity, air_data):
+    def step_controller(self, t, x13, sensitivity, air_data, specific_force):
         return _CONSTANT
 
 

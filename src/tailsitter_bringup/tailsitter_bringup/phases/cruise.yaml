@@ -32,7 +32,18 @@ identifiers:
     rls: {}
 controller:
   dt_s: 0.01
-  airspeed_filter_s: 0.02   # s, wind-along-path low-pass of the pitot airspeed (docs/control.md)
+  airspeed_filter_s: 0.02   # s, the complementary filter's (used only without air_data)
+  air_data:                 # the airspeed: pitot and vanes fused with the IMU's specific force (docs/control.md)
+    vehicle: vbat             # whose force model (eq 13, B&M 4.9-4.11) reads the specific force
+    pitot_noise_mps: 0.2      # the sensors' noise per sample (the sim's sensor model)
+    vane_noise_rad: 0.02
+    accel_noise_mps2: 0.05
+    gust_rate_mps_per_sqrt_s: [0.68, 0.68, 0.9]   # sigma sqrt(2 V / L) of light Dryden turbulence at 10 m, 7.2 m/s (u, v; w)
+    scale_drift_per_sqrt_s: 0.01   # the mass and thrust scales drift 0.01 per sqrt(s): the pitot holds them
+    initial_scale_sigma: 0.1       # 1 sigma of the scales at the start
+    fault_window_s: 0.1            # the pitot's innovation low-passed over 0.1 s ...
+    fault_threshold_sigma: 3.0     # ... beyond 3 of its sigma: the vehicle is not the model any more (a thrust loss) ...
+    fault_scale_rate_per_sqrt_s: 1.0   # ... and the scales may move at 1 per sqrt(s) until the pitot agrees
   sensitivity_clip: 10.0
   guidance:
     kind: cruise_tecs       # total-energy control: the pitch flies the energy balance, the throttle the total

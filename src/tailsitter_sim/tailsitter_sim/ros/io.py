@@ -335,6 +335,11 @@ def imu_values_cdr(values: np.ndarray, t_ns: int) -> bytes:
     return bytes(cdr)
 
 
+def specific_force_from_imu_cdr(cdr: bytes) -> tuple[int, np.ndarray]:
+    """(stamp ns, specific force [ax ay az] m/s^2) of a serialized Imu of :func:`imu_values_cdr`, without rclpy."""
+    return cdr_stamp_ns(cdr), np.array(_VECTOR3.unpack_from(cdr, _doubles_at(cdr, 1) + 8 * _FORCE_AT))
+
+
 # --- actuators --------------------------------------------------------------------------------
 
 def actuators_message(command: np.ndarray, t_ns: int) -> JointState:

@@ -90,6 +90,7 @@ WNN_ERROR = SIGNALS["wnn_error"].topic()
 REFERENCE = SIGNALS["reference"].topic()
 AWPID_GAINS = SIGNALS["gains"].topic()
 WIND_ESTIMATE = SIGNALS["wind_estimate"].topic()
+AIR_DATA_ESTIMATE = SIGNALS["air_data_estimate"].topic()
 EVENTS = SIGNALS["events"].topic()
 MODE = SIGNALS["mode"].topic()
 
