@@ -109,7 +109,8 @@ def test_cruise_airspeed_deficit_lowers_the_pitch_reference():
         ref = guidance.reference(0.0, (0.0, 0.0, -10.0), (cfg.airspeed_mps, 0.0, 0.0), level, Va, 0.0, CALM)
         pitch.append(euler_from_quaternion(ref.e)[1])
     kinetic = (cfg.airspeed_mps ** 2 - (cfg.airspeed_mps - 0.5) ** 2) / (2 * 9.81)  # m of energy short
-    assert pitch[1] - pitch[0] == pytest.approx(-cfg.kp_balance * cfg.speed_weight * kinetic)  # TECS balance
+    integral = cfg.ki_speed * 0.01 * -0.5  # the speed integrator's first step
+    assert pitch[1] - pitch[0] == pytest.approx(-cfg.kp_balance * cfg.speed_weight * kinetic + integral)  # TECS balance
 
 
 def test_scalar_euler_quaternion_matches_the_sims():
@@ -201,3 +202,23 @@ def test_landing_stands_up_below_the_upright_altitude():
 
     assert tilt_at(1.0) == pytest.approx(0.4)
     assert tilt_at(0.2) == pytest.approx(0.1)
+
+
+def test_the_cruise_speed_integrator_pitches_up_for_a_lasting_surplus_and_stops_at_its_limit():
+    from tailsitter_awpid.guidance import make_guidance
+    from tailsitter_bringup.flight.config import load_phase
+
+    cfg = load_phase("cruise").controller.guidance
+    assert cfg.ki_speed > 0
+    without = make_guidance(cfg.model_copy(update={"ki_speed": 0.0}), 9.81, 0.01)
+    guidance = make_guidance(cfg, 9.81, 0.01)
+    fast = cfg.airspeed_mps + 0.5  # 0.5 m/s too fast, on the reference altitude
+    for _ in range(100):  # 1 s
+        extra = guidance._pitch_offset(0.0, 0.0, fast) - without._pitch_offset(0.0, 0.0, fast)
+    assert extra == pytest.approx(cfg.ki_speed * 0.5 * 1.0)  # nose up by ki times the integral, 0.5 m
+    for _ in range(10000):
+        extra = guidance._pitch_offset(0.0, 0.0, fast) - without._pitch_offset(0.0, 0.0, fast)
+    assert extra == pytest.approx(cfg.max_speed_integral_rad)  # held at the limit ...
+    for _ in range(100):  # ... without winding up: 1 s too slow takes the same 0.5 m off at once
+        extra = guidance._pitch_offset(0.0, 0.0, cfg.airspeed_mps - 0.5) - without._pitch_offset(0.0, 0.0, cfg.airspeed_mps - 0.5)
+    assert extra == pytest.approx(cfg.max_speed_integral_rad - cfg.ki_speed * 0.5)

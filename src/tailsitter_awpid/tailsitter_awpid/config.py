@@ -469,13 +469,20 @@ class EnergyBalance(StrictModel):
     w (0: the pitch holds height only, 2: speed only, 1: both alike) the balance error is
     B = (2 - w) (h_ref - h) - w (Va_ref^2 - Va^2) / (2 g), and the pitch offset
     kp_balance B - kd_balance (2 - w) hdot (the kinetic rate is left out: the derivative of
-    the measured airspeed is noise).
+    the measured airspeed is noise), plus ki_speed times the integral of (Va - Va_ref) dt,
+    limited to +-max_speed_integral_rad (ArduPilot's and PX4's TECS integrate the pitch loop:
+    at low frequency the pitch holds the speed and the surplus goes into height).
     """
 
     speed_weight: float = Field(ge=0, le=2, description="w: 0 pitch for height only, 2 for speed only")
     kp_balance: float = Field(ge=0, description="rad of pitch per m of energy-balance error")
     kd_balance: float = Field(ge=0, description="rad s/m, damping on the climb rate")
-    live_fields: ClassVar[frozenset[str]] = frozenset({"speed_weight", "kp_balance", "kd_balance"})
+    ki_speed: float = Field(
+        0.0, ge=0, description="rad per m/s per s: the speed integrator, pitch up for the integral of "
+                               "(Va - Va_ref) dt (0: none)")
+    max_speed_integral_rad: float = Field(0.1, ge=0, description="rad, the integrator's share of the pitch offset at most")
+    live_fields: ClassVar[frozenset[str]] = frozenset(
+        {"speed_weight", "kp_balance", "kd_balance", "ki_speed", "max_speed_integral_rad"})
 
 
 class TECSCruiseGuidance(LevelFlight, EnergyBalance):

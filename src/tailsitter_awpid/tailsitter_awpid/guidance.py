@@ -372,12 +372,21 @@ class TECSCruise(CruiseHoldGuidance):
     """Cruise by total-energy control: the pitch offset flies the energy balance (config.
     EnergyBalance); the throttle channel tracks the total energy (error signal ``E``)."""
 
+    def __init__(self, cfg: TECSCruiseGuidance | RouteGuidance, gravity: float, dt: float) -> None:
+        super().__init__(cfg, gravity, dt)
+        self.speed_integral = 0.0  # m, the integral of (Va - Va_ref) dt (kept across reconfigure)
+
     def _pitch_offset(self, h_err: float, hdot: float, Va: float) -> float:
         cfg: TECSCruiseGuidance | RouteGuidance = self.cfg
         w = cfg.speed_weight
         kinetic_err = (cfg.airspeed_mps ** 2 - Va * Va) / (2.0 * self.gravity)  # m
         balance_err = (2.0 - w) * h_err - w * kinetic_err
-        return cfg.kp_balance * balance_err - cfg.kd_balance * (2.0 - w) * hdot
+        offset = cfg.kp_balance * balance_err - cfg.kd_balance * (2.0 - w) * hdot
+        if cfg.ki_speed > 0.0:  # too fast for long: nose up (the surplus goes into height)
+            bound = cfg.max_speed_integral_rad / cfg.ki_speed  # m: no windup beyond the limit
+            self.speed_integral = min(bound, max(-bound, self.speed_integral + self.dt * (Va - cfg.airspeed_mps)))
+            offset += cfg.ki_speed * self.speed_integral
+        return offset
 
 
 class RouteFollowing(TECSCruise):

@@ -52,6 +52,8 @@ controller:
     speed_weight: 1.3         # w: balance error (2 - w) h_err - w kinetic_err (1: alike; 0.81 is the former loop's)
     kp_balance: 0.5           # rad per m of energy-balance error
     kd_balance: 0.2           # rad s/m on the climb rate
+    ki_speed: 0.05            # rad per m/s per s: the speed integrator (the mean surplus into height; docs/control.md)
+    max_speed_integral_rad: 0.1
     max_pitch_offset_rad: 0.3   # a 1 m/s downdraft needs 0.14 rad; the stall limiter guards alpha
     pitch_filter_s: 0.1       # s, low-pass of the pitch offset: the stiff pitch loop gets a smooth reference
     max_alpha_rad: 0.12       # stall limiter on the vane's alpha: below 7 deg (stall 11.5)
