@@ -62,16 +62,60 @@ def _specific_force(u_r, v_r, w_r, k_m, k_T, q, delta_e, delta_t, P):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
-def _scalar_update(s, C, H, innovation, variance):
+def _propagate(C, F, Q, FC):
+    """Covariance prediction C <- F C F^T + diag(Q) in place, ``F`` (5, 5) the state
+    transition's Jacobian, ``Q`` (5,) the process variances, ``FC`` a (5, 5) work array. C is
+    symmetric: its upper triangle is computed and mirrored."""
+    for i in range(N_STATE):
+        for j in range(N_STATE):
+            acc = 0.0
+            for k in range(N_STATE):
+                acc += F[i, k] * C[k, j]
+            FC[i, j] = acc
+    for i in range(N_STATE):
+        for j in range(i, N_STATE):
+            acc = 0.0
+            for k in range(N_STATE):
+                acc += FC[i, k] * F[j, k]
+            C[i, j] = acc
+            C[j, i] = acc
+        C[i, i] += Q[i]
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
+def _quadratic_form(C, H):
+    """H C H^T of the (5, 5) covariance ``C`` and a Jacobian row ``H`` (5,)."""
+    acc = 0.0
+    for i in range(N_STATE):
+        for j in range(N_STATE):
+            acc += H[i] * C[i, j] * H[j]
+    return acc
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
+def _scalar_update(s, C, H, innovation, variance, CH, K):
     """Kalman update of state ``s`` (5,) and covariance ``C`` (5, 5) in place by one scalar
     measurement with Jacobian row ``H`` (5,), innovation z - h(s) and noise ``variance``;
-    Joseph form (C stays symmetric positive)."""
-    CH = C @ H
-    gain = CH / (H @ CH + variance)
+    ``CH``, ``K`` (5,) work arrays (C H^T and the gain). Joseph form, C <- (I - K H) C (I - K H)^T + K R K^T,
+    which for a scalar measurement and symmetric C is C - K (C H)^T - (C H) K^T + (H C H + R) K K^T
+    for any gain K: computed on C's upper triangle and mirrored, so C stays symmetric."""
     for i in range(N_STATE):
-        s[i] += gain[i] * innovation
-    A = np.eye(N_STATE) - np.outer(gain, H)
-    C[:, :] = A @ C @ A.T + variance * np.outer(gain, gain)
+        acc = 0.0
+        for k in range(N_STATE):
+            acc += C[i, k] * H[k]
+        CH[i] = acc
+    HCH = 0.0
+    for i in range(N_STATE):
+        HCH += H[i] * CH[i]
+    total = HCH + variance  # the innovation's variance H C H + R
+    for i in range(N_STATE):
+        K[i] = CH[i] / total
+        s[i] += K[i] * innovation
+    for i in range(N_STATE):
+        for j in range(i, N_STATE):
+            c = C[i, j] - K[i] * CH[j] - CH[i] * K[j] + total * K[i] * K[j]
+            C[i, j] = c
+            C[j, i] = c
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
@@ -93,8 +137,9 @@ def air_data_step(s, C, Q, R, prev, air, accel, q, delta_e, delta_t, P, dt, moni
     F[0, 1], F[0, 2] = dt * r0, -dt * q0
     F[1, 0], F[1, 2] = -dt * r0, dt * p0
     F[2, 0], F[2, 1] = dt * q0, -dt * p0
-    C[:, :] = F @ C @ F.T + np.diag(Q)
-    H = np.zeros(N_STATE)
+    FC = np.empty((N_STATE, N_STATE))
+    _propagate(C, F, Q, FC)
+    H, CH, K = np.zeros(N_STATE), np.empty(N_STATE), np.empty(N_STATE)
     # pitot and vanes (B&M eq 2.8)
     Va = math.sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2])
     H[0], H[1], H[2] = s[0] / Va, s[1] / Va, s[2] / Va
@@ -103,21 +148,21 @@ def air_data_step(s, C, Q, R, prev, air, accel, q, delta_e, delta_t, P, dt, moni
     # changed (a thrust loss), so the scales may move fast until it agrees again
     gain = fault[0]
     monitor[0] += gain * (innovation - monitor[0])
-    spread = math.sqrt((H @ C @ H + R[0]) * gain / (2.0 - gain))  # the low-pass's deviation without a fault
+    spread = math.sqrt((_quadratic_form(C, H) + R[0]) * gain / (2.0 - gain))  # the low-pass's deviation without a fault
     if abs(monitor[0]) > fault[1] * spread:
         C[3, 3] += fault[2]
         C[4, 4] += fault[2]
-    _scalar_update(s, C, H, innovation, R[0])
+    _scalar_update(s, C, H, innovation, R[0], CH, K)
     H[:] = 0.0
     uw = s[0] * s[0] + s[2] * s[2]
     H[0], H[2] = -s[2] / uw, s[0] / uw
     d_alpha = air[1] - math.atan2(s[2], s[0])
     d_alpha = math.atan2(math.sin(d_alpha), math.cos(d_alpha))  # wrapped to [-pi, pi]
-    _scalar_update(s, C, H, d_alpha, R[1])
+    _scalar_update(s, C, H, d_alpha, R[1], CH, K)
     H[:] = 0.0
     Va = math.sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2])
     H[1] = 1.0 / Va  # d(asin(v/Va))/dv near beta = 0, enough for the update's direction
-    _scalar_update(s, C, H, air[2] - math.asin(max(-1.0, min(1.0, s[1] / Va))), R[2])
+    _scalar_update(s, C, H, air[2] - math.asin(max(-1.0, min(1.0, s[1] / Va))), R[2], CH, K)
     # specific force along body x and z through the model (eq 13, eq 15)
     for axis in range(2):
         fx, fz = _specific_force(s[0], s[1], s[2], s[3], s[4], q, delta_e, delta_t, P)
@@ -130,7 +175,7 @@ def air_data_step(s, C, Q, R, prev, air, accel, q, delta_e, delta_t, P, dt, moni
             hm = _specific_force(s[0], s[1], s[2], s[3], s[4], q, delta_e, delta_t, P)[axis]
             s[i] += step
             H[i] = (hp - hm) / (2.0 * step)
-        _scalar_update(s, C, H, accel[2 * axis] - h, R[3 + axis])
+        _scalar_update(s, C, H, accel[2 * axis] - h, R[3 + axis], CH, K)
     for i in (3, 4):
         s[i] = min(SCALE_MAX, max(SCALE_MIN, s[i]))
 
