@@ -119,14 +119,28 @@ def _scalar_update(s, C, H, innovation, variance, CH, K):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
-def air_data_step(s, C, Q, R, prev, air, accel, q, delta_e, delta_t, P, dt, monitor, fault):
-    """One filter step in place: predict with ``prev`` = [f_x f_y f_z g_x g_y g_z p q r] of the
-    last step (specific force and gravity in body axes, m/s^2; rates rad/s), then update with
-    ``air`` = [Va alpha beta] (m/s, rad), ``accel`` = measured specific force (3,), the pitch rate
-    ``q`` and the elevator and throttle that acted. ``Q`` (5,) process variances per step,
-    ``R`` (5,) measurement variances [pitot, alpha, beta, f_x, f_z]. ``monitor`` (1,): the
-    low-passed pitot innovation (m/s), updated in place; ``fault`` = [gain, threshold in its
-    standard deviations, the scales' extra variance per step while over it]."""
+def _remember(prev, accel, e, rates, g):
+    """``prev`` <- this step's [f_x f_y f_z g_x g_y g_z p q r] for the next prediction: the
+    measured specific force ``accel`` (3,), gravity ``g`` (m/s^2) in body axes from the attitude
+    ``e`` (body -> NED) and the body ``rates`` (rad/s)."""
+    e0, e1, e2, e3 = e
+    prev[0], prev[1], prev[2] = accel[0], accel[1], accel[2]
+    prev[3] = g * 2.0 * (e1 * e3 - e2 * e0)  # R(e)^T (0, 0, g) (B&M eq 4.19's gravity)
+    prev[4] = g * 2.0 * (e2 * e3 + e1 * e0)
+    prev[5] = g * (e3 * e3 + e0 * e0 - e1 * e1 - e2 * e2)
+    prev[6], prev[7], prev[8] = rates[0], rates[1], rates[2]
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
+def air_data_step(s, C, Q, R, prev, air, accel, e, rates, delta_e, delta_t, P, dt, monitor, fault):
+    """One filter step in place -> the estimated airspeed (m/s): predict with ``prev`` =
+    [f_x f_y f_z g_x g_y g_z p q r] of the last step (specific force and gravity in body axes,
+    m/s^2; rates rad/s), then update with ``air`` = [Va alpha beta] (m/s, rad), ``accel`` =
+    measured specific force (3,), the pitch rate of ``rates`` and the elevator and throttle that
+    acted, and remember this step's ``accel``, attitude ``e`` and ``rates`` in ``prev``. ``Q`` (5,)
+    process variances per step, ``R`` (5,) measurement variances [pitot, alpha, beta, f_x, f_z].
+    ``monitor`` (1,): the low-passed pitot innovation (m/s), updated in place; ``fault`` = [gain,
+    threshold in its standard deviations, the scales' extra variance per step while over it]."""
     u, v, w = s[0], s[1], s[2]
     p0, q0, r0 = prev[6], prev[7], prev[8]
     # predict: v_r' = f + g_b - omega x v_r (B&M eq 3.14, the wind's rate as noise)
@@ -164,6 +178,7 @@ def air_data_step(s, C, Q, R, prev, air, accel, q, delta_e, delta_t, P, dt, moni
     H[1] = 1.0 / Va  # d(asin(v/Va))/dv near beta = 0, enough for the update's direction
     _scalar_update(s, C, H, air[2] - math.asin(max(-1.0, min(1.0, s[1] / Va))), R[2], CH, K)
     # specific force along body x and z through the model (eq 13, eq 15)
+    q = rates[1]
     for axis in range(2):
         fx, fz = _specific_force(s[0], s[1], s[2], s[3], s[4], q, delta_e, delta_t, P)
         h = fx if axis == 0 else fz
@@ -178,6 +193,8 @@ def air_data_step(s, C, Q, R, prev, air, accel, q, delta_e, delta_t, P, dt, moni
         _scalar_update(s, C, H, accel[2 * axis] - h, R[3 + axis], CH, K)
     for i in (3, 4):
         s[i] = min(SCALE_MAX, max(SCALE_MIN, s[i]))
+    _remember(prev, accel, e, rates, P[GRAVITY])
+    return math.sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2])
 
 
 class AirDataEKF:
@@ -231,23 +248,8 @@ class AirDataEKF:
             velocity = self.cfg.pitot_noise_mps ** 2
             scale = self.cfg.initial_scale_sigma ** 2
             self.covariance = np.diag([velocity, velocity, velocity, scale, scale])
-            self._remember(specific_force, e, rates)
+            _remember(self._prev, np.asarray(specific_force, dtype=np.float64), e, rates, self.params[GRAVITY])
             return Va
-        air = np.array(air_data, dtype=np.float64)
-        air_data_step(self.state, self.covariance, self.process, self.noise, self._prev, air,
-                      np.asarray(specific_force, dtype=np.float64), rates[1], delta_e, delta_t,
-                      self.params, self.dt_s, self._monitor, self.fault)
-        self._remember(specific_force, e, rates)
-        s = self.state
-        return math.sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2])
-
-    def _remember(self, specific_force, e, rates) -> None:
-        """Keep this step's specific force, gravity in body axes and rates for the next prediction."""
-        e0, e1, e2, e3 = e
-        g = self.params[GRAVITY]
-        prev = self._prev
-        prev[0], prev[1], prev[2] = specific_force[0], specific_force[1], specific_force[2]
-        prev[3] = g * 2.0 * (e1 * e3 - e2 * e0)  # R(e)^T (0, 0, g) (B&M eq 4.19's gravity)
-        prev[4] = g * 2.0 * (e2 * e3 + e1 * e0)
-        prev[5] = g * (e3 * e3 + e0 * e0 - e1 * e1 - e2 * e2)
-        prev[6], prev[7], prev[8] = rates
+        return air_data_step(self.state, self.covariance, self.process, self.noise, self._prev, tuple(air_data),
+                             np.asarray(specific_force, dtype=np.float64), e, rates, delta_e, delta_t,
+                             self.params, self.dt_s, self._monitor, self.fault)
