@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from tailsitter_sim import Plant, trim_level
 
-from tailsitter_awpid.air_data import AirDataEKF
+from tailsitter_awpid.air_data import AirDataEKF, _propagate, _scalar_update
 from tailsitter_bringup.flight.config import load_phase
 from tailsitter_bringup.flight.flight import Flight
 
@@ -95,3 +95,24 @@ def test_a_thrust_loss_in_flight_is_found_from_the_pitot_within_a_fraction_of_a_
         assert late.max() < 0.1 and abs(flight.source.air_data.scales[1] - 0.7) < 0.01
     else:
         assert late.max() > 0.4
+
+
+def test_the_in_place_kernels_equal_the_textbook_matrix_forms():
+    """_propagate is F C F^T + diag(Q) and _scalar_update the Joseph form
+    (I - K H) C (I - K H)^T + K R K^T with K = C H^T / (H C H^T + R), to rounding, and both
+    leave C exactly symmetric."""
+    rng = np.random.default_rng(1)
+    root = rng.normal(size=(5, 5))
+    C0 = root @ root.T + 0.1 * np.eye(5)
+    F, Q, H = np.eye(5) + 0.01 * rng.normal(size=(5, 5)), rng.uniform(0.1, 1.0, 5), rng.normal(size=5)
+    C = C0.copy()
+    _propagate(C, F, Q, np.empty((5, 5)))
+    assert np.allclose(C, F @ C0 @ F.T + np.diag(Q), rtol=1e-13, atol=1e-13) and np.array_equal(C, C.T)
+    s0, innovation, variance = rng.normal(size=5), 0.3, 0.04
+    K = C0 @ H / (H @ C0 @ H + variance)
+    A = np.eye(5) - np.outer(K, H)
+    s, C = s0.copy(), C0.copy()
+    _scalar_update(s, C, H, innovation, variance, np.empty(5), np.empty(5))
+    assert np.allclose(s, s0 + K * innovation, rtol=1e-13, atol=1e-13)
+    assert np.allclose(C, A @ C0 @ A.T + variance * np.outer(K, K), rtol=1e-12, atol=1e-12)
+    assert np.array_equal(C, C.T)
