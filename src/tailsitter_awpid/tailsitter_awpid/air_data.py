@@ -96,9 +96,10 @@ def _quadratic_form(C, H):
 def _scalar_update(s, C, H, innovation, variance, CH, K):
     """Kalman update of state ``s`` (5,) and covariance ``C`` (5, 5) in place by one scalar
     measurement with Jacobian row ``H`` (5,), innovation z - h(s) and noise ``variance``;
-    ``CH``, ``K`` (5,) work arrays (C H^T and the gain). Joseph form, C <- (I - K H) C (I - K H)^T + K R K^T,
-    which for a scalar measurement and symmetric C is C - K (C H)^T - (C H) K^T + (H C H + R) K K^T
-    for any gain K: computed on C's upper triangle and mirrored, so C stays symmetric."""
+    ``CH``, ``K`` (5,) work arrays (C H^T and the gain). Joseph form,
+    C <- (I - K H) C (I - K H)^T + K R K^T, which for a scalar measurement and symmetric C is
+    C - K (C H)^T - (C H) K^T + (H C H^T + R) K K^T for any gain K: computed on C's upper
+    triangle and mirrored, so C stays symmetric."""
     for i in range(N_STATE):
         acc = 0.0
         for k in range(N_STATE):
@@ -107,7 +108,7 @@ def _scalar_update(s, C, H, innovation, variance, CH, K):
     HCH = 0.0
     for i in range(N_STATE):
         HCH += H[i] * CH[i]
-    total = HCH + variance  # the innovation's variance H C H + R
+    total = HCH + variance  # the innovation's variance H C H^T + R
     for i in range(N_STATE):
         K[i] = CH[i] / total
         s[i] += K[i] * innovation
