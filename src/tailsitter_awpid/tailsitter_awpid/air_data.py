@@ -185,11 +185,12 @@ def air_data_step(s, C, Q, R, prev, air, accel, e, rates, delta_e, delta_t, P, d
         h = fx if axis == 0 else fz
         for i in range(N_STATE):
             step = 1e-4 if i < 3 else 1e-5
-            s[i] += step
+            s_i = s[i]
+            s[i] = s_i + step
             hp = _specific_force(s[0], s[1], s[2], s[3], s[4], q, delta_e, delta_t, P)[axis]
-            s[i] -= 2.0 * step
+            s[i] = s_i - step
             hm = _specific_force(s[0], s[1], s[2], s[3], s[4], q, delta_e, delta_t, P)[axis]
-            s[i] += step
+            s[i] = s_i  # restored exactly (s + step - 2 step + step need not round back to s)
             H[i] = (hp - hm) / (2.0 * step)
         _scalar_update(s, C, H, accel[2 * axis] - h, R[3 + axis], CH, K)
     for i in (3, 4):
