@@ -124,21 +124,13 @@ class WNNIdentifier(OnlineIdentifier):
         return self._g
 
     def _learn(self, error_n: np.ndarray) -> None:
-        cfg, rem = self.config, self.config.remedies
-        if rem.error_filter_alpha > 0.0:  # in place: the update kernel's arguments hold this array
-            self._e_filtered[:] = rem.error_filter_alpha * self._e_filtered + (1.0 - rem.error_filter_alpha) * error_n
-            error_n = self._e_filtered
-        self.gradients()
-        factor = 1.0
-        if rem.rate_ramp_s > 0.0:
-            progress = min(1.0, self._k * cfg.dt_s / rem.rate_ramp_s)
-            factor = rem.rate_ramp_start + (1.0 - rem.rate_ramp_start) * progress
         # Delta theta = -dE_i/dtheta = e_i dy_hat_i/dtheta (eq 26); theta += mu Delta theta (eqs 27-31),
-        # then the projection a >= a_min
-        kernels.lms_step(self._rows, self._grad_rows, self._row_rates, error_n, factor, rem.normalized,
-                         rem.epsilon, rem.stability_limit, rem.max_step, cfg.a_min, cfg.n_wavelets)
-        if rem.decay > 0.0:
-            self.theta -= rem.decay * (self.theta - self._theta0)
+        # then the projection a >= a_min (wnn_kernels.learn, the update kernel's own learning step)
+        cfg, rem = self.config, self.config.remedies
+        kernels.learn(self._rows, self._grad_rows, self._basis, self._u_n, cfg.n_wavelets, cfg.forward_taps,
+                      self._row_rates, error_n, self._e_filtered, rem.error_filter_alpha, self._k, cfg.dt_s,
+                      rem.rate_ramp_s, rem.rate_ramp_start, rem.normalized, rem.epsilon, rem.stability_limit,
+                      rem.max_step, cfg.a_min, rem.decay, self.theta, self._theta0)
 
     def _advance(self, u_n: np.ndarray, y_n: np.ndarray, y_hat_n: np.ndarray) -> None:
         cfg = self.config

@@ -122,6 +122,30 @@ def lms_step(T, G, rates, error, factor, normalized, epsilon, stability_limit, m
 
 
 @_jit
+def learn(T, G, basis, u_n, L, M, rates, error_n, e_filtered, error_filter_alpha, k, dt, rate_ramp_s,
+          rate_ramp_start, normalized, epsilon, stability_limit, max_step, a_min, decay, theta, theta0):
+    """One LMS learning step of update k from the prediction's error ``error_n`` (12,): the
+    remedies' error filter (e_filtered <- alpha e_filtered + (1 - alpha) error_n, learnt
+    instead of error_n), :func:`wavelet_gradients` at u_n, the rate ramp (the rates' factor
+    from rate_ramp_start to 1 over rate_ramp_s seconds), :func:`lms_step` (eqs 26-31), then
+    the decay of theta (the parameters that T views) towards theta0."""
+    learnt_error = error_n
+    if error_filter_alpha > 0.0:
+        for i in range(e_filtered.shape[0]):
+            e_filtered[i] = error_filter_alpha * e_filtered[i] + (1.0 - error_filter_alpha) * error_n[i]
+        learnt_error = e_filtered
+    wavelet_gradients(T, G, basis, u_n, L, M)
+    factor = 1.0
+    if rate_ramp_s > 0.0:
+        progress = min(1.0, k * dt / rate_ramp_s)
+        factor = rate_ramp_start + (1.0 - rate_ramp_start) * progress
+    lms_step(T, G, rates, learnt_error, factor, normalized, epsilon, stability_limit, max_step, a_min, L)
+    if decay > 0.0:
+        for i in range(theta.shape[0]):
+            theta[i] -= decay * (theta[i] - theta0[i])
+
+
+@_jit
 def advance(source, fed_back, last_y_n, y_n, fed_back_output, persistent_signal, time_lags, t):
     """Shift the histories by one step, in place: the time argument s(k-m) = t + time_lags
     (``time_lags`` empty: the regressor argument, s shifted with the newest y_n), the fed-back
@@ -149,9 +173,7 @@ def update(u, y, snapshot, k, u0, y0, y_prev, dy0, increments, u_scale, y_scale,
            rate_ramp_s, rate_ramp_start, dt, normalized, epsilon, stability_limit, max_step, a_min, decay, theta0,
            last_y_n, persistent_signal, time_lags, feedback_estimate, y_hat, error, sensitivity):
     """One regular update k -> k + 1 (``identifier_kernels``: prepare, :func:`predict`, the
-    guard's test, the learning of ``WNNIdentifier._learn`` (error filter, rate ramp,
-    :func:`wavelet_gradients`, :func:`lms_step`, decay towards theta0), :func:`advance`,
-    finish) into y_hat (12,), error (12,) and sensitivity (12, 4); returns its status
+    guard's test, :func:`learn`, :func:`advance`, finish) into y_hat (12,), error (12,) and sensitivity (12, 4); returns its status
     (``identifier_kernels.IRREGULAR`` or the status bits). ``feedback_estimate``: the fed-back
     output is the estimate (else the measurement)."""
     if not common.prepare(u, y, u0, y0, y_prev, dy0, increments, u_scale, y_scale, u_n, y_n, origin, work):
@@ -160,20 +182,8 @@ def update(u, y, snapshot, k, u0, y0, y_prev, dy0, increments, u_scale, y_scale,
     if common.rejected_outputs(y_n, y_hat_n, error_n, y, y_prev, y_scale, max_output, max_error, max_output_sq,
                                max_error_sq, rejected):
         return common.IRREGULAR
-    learnt_error = error_n
-    if error_filter_alpha > 0.0:
-        for i in range(e_filtered.shape[0]):
-            e_filtered[i] = error_filter_alpha * e_filtered[i] + (1.0 - error_filter_alpha) * error_n[i]
-        learnt_error = e_filtered
-    wavelet_gradients(T, G, basis, u_n, L, M)
-    factor = 1.0
-    if rate_ramp_s > 0.0:
-        progress = min(1.0, k * dt / rate_ramp_s)
-        factor = rate_ramp_start + (1.0 - rate_ramp_start) * progress
-    lms_step(T, G, rates, learnt_error, factor, normalized, epsilon, stability_limit, max_step, a_min, L)
-    if decay > 0.0:
-        for i in range(theta.shape[0]):
-            theta[i] -= decay * (theta[i] - theta0[i])
+    learn(T, G, basis, u_n, L, M, rates, error_n, e_filtered, error_filter_alpha, k, dt, rate_ramp_s,
+          rate_ramp_start, normalized, epsilon, stability_limit, max_step, a_min, decay, theta, theta0)
     advance(source, fed_back, last_y_n, y_n, y_hat_n if feedback_estimate else y_n, persistent_signal, time_lags,
             (k + 1) * dt)
     return common.finish(theta, max_param_sq, good_theta, snapshot, y, y_prev, origin, y_scale, y_hat_n,
