@@ -38,6 +38,7 @@ import math
 import numpy as np
 from numba import njit
 from tailsitter_sim.dynamics import longitudinal_aero, slipstream_surfaces
+from tailsitter_sim.frames import rotation_rows
 from tailsitter_sim.params import C_PROP, GRAVITY, K_MOTOR, MASS, RHO, S_PROP
 from tailsitter_sim.plant import Plant
 
@@ -124,11 +125,9 @@ def _remember(prev, accel, e, rates, g):
     """``prev`` <- this step's [f_x f_y f_z g_x g_y g_z p q r] for the next prediction: the
     measured specific force ``accel`` (3,), gravity ``g`` (m/s^2) in body axes from the attitude
     ``e`` (body -> NED) and the body ``rates`` (rad/s)."""
-    e0, e1, e2, e3 = e
+    down = rotation_rows(e[0], e[1], e[2], e[3])[2]  # R(e)^T (0, 0, 1): R's bottom row (B&M eq 4.19's gravity)
     prev[0], prev[1], prev[2] = accel[0], accel[1], accel[2]
-    prev[3] = g * 2.0 * (e1 * e3 - e2 * e0)  # R(e)^T (0, 0, g) (B&M eq 4.19's gravity)
-    prev[4] = g * 2.0 * (e2 * e3 + e1 * e0)
-    prev[5] = g * (e3 * e3 + e0 * e0 - e1 * e1 - e2 * e2)
+    prev[3], prev[4], prev[5] = g * down[0], g * down[1], g * down[2]
     prev[6], prev[7], prev[8] = rates[0], rates[1], rates[2]
 
 

@@ -41,8 +41,9 @@ class ControllerOutput:
     signals: the error signals by name (ERROR_NAMES order; reference minus measurement, units
         of config.ERROR_NAMES) from which the channel errors were composed.
     wind_ned: (3,) the wind estimate the guidance used (wind.py; m/s, NED).
-    air_data: (3,) the air data the guidance used, [Va alpha beta] (m/s, rad): the air-data
-        estimator's (air_data.py), or the filtered Va and the vanes' angles without one.
+    air_data: (3,) the air data the guidance used, [Va alpha beta] (m/s, rad): Va from the
+        air-data estimator (air_data.py), or the filtered pitot without one; alpha and beta the
+        vanes'.
     """
 
     command: np.ndarray
