@@ -1,4 +1,5 @@
 """Adaptation laws chosen per channel by data: the table, the law interface, frozen = MIT at rate 0."""
+import copy
 import typing
 
 import numpy as np
@@ -110,3 +111,48 @@ def test_frozen_adaptation_sets_law_none_on_every_channel_and_changes_nothing_el
         assert before.model_copy(update={"adaptation": after.adaptation}) == after
     _, gains = fly(frozen)
     assert np.all(gains == gains[0])
+
+
+class PythonOnly:
+    """A compiled law behind a plain ``update``: the bank calls it from Python, not in its one compiled call."""
+
+    def __init__(self, law):
+        self.channels, self.update = law.channels, law.update
+
+
+def bank_flight(cfg: ControllerConfig, python_only: bool, steps=300):
+    """Commands and gains of the cruise controller's PID bank on seeded random errors,
+    sensitivities and alpha margins, with its laws stepped in the bank's compiled call or
+    (``python_only``) each through its own update."""
+    controller = Controller(cfg, trim_level(Plant("vbat"), 7.2).delta)
+    pid = controller.pid
+    if python_only:
+        pid = AdaptiveIncrementalPID(pid.gains, pid.gain_min, pid.gain_max, pid.u_min, pid.u_max, pid.u,
+                                     [PythonOnly(law) for law in pid.laws], pid.rho, pid.zero_history)
+    rng = np.random.default_rng(5)
+    errors, sensitivity = rng.normal(scale=0.05, size=(steps, 4)), rng.normal(scale=0.5, size=(steps, 4))
+    margins = rng.uniform(-0.05, 0.2, size=steps)
+    commands, gains = [], []
+    for k in range(steps):
+        commands.append(pid.step(errors[k], sensitivity[k], alpha_margin=margins[k]))
+        gains.append(pid.gains.copy())
+    return np.array(commands), np.array(gains)
+
+
+def test_the_banks_one_compiled_call_steps_each_law_as_its_own_update_would():
+    cfg = load_phase("cruise").controller  # lyapunov, certainty equivalence (with a stall guard) and none
+    mit = cruise()  # the MIT rule on every channel
+    for config in (cfg, mit):
+        compiled, python = bank_flight(config, False), bank_flight(config, True)
+        np.testing.assert_array_equal(compiled[0], python[0])
+        np.testing.assert_array_equal(compiled[1], python[1])
+        assert np.any(compiled[1][-1] != compiled[1][0])  # the laws did move the gains
+
+
+def test_a_deep_copy_of_the_bank_keeps_its_laws_rows_in_the_copy():
+    controller = Controller(load_phase("cruise").controller, trim_level(Plant("vbat"), 7.2).delta)
+    twin = copy.deepcopy(controller)
+    twin.update({"channels.delta_a.adaptation.leakage": 0.5})
+    law = twin.pid.laws[0]
+    assert law.parameters[0, 5] == 0.5 and np.shares_memory(law.parameters, twin.pid._arguments[3])
+    assert controller.pid.laws[0].parameters[0, 5] == 0.002

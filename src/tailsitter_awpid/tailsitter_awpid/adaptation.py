@@ -16,9 +16,22 @@ each kept in [gain_min, gain_max] (n, 3). The PID bank calls it before eq 32 (pi
 new gains act on u(k), and not at all while adaptation is off (after the landing's motor cut).
 ``reconfigure(configs, sensitivity_clip)`` takes new values of the law's parameters in flight.
 
+A law whose step is a numba kernel is a :class:`CompiledLaw`, so that the PID bank can step
+every such law and eq 32 in one compiled call (pid.py): its ``KIND`` (the kernel's branch in
+:func:`adapt`), ``channels`` (int64), ``parameters`` and ``state`` (one row per law channel,
+in arrays the bank shares, :meth:`CompiledLaw.adopt`), and its kernel has the common signature
+
+    kernel(channels, parameters, state, gains, gain_min, gain_max, e, e1, e2, s, unsaturated, alpha_margin)
+
+that :func:`adapt` calls by ``KIND`` and the law's own ``update`` calls directly. Any other
+object with ``channels`` and ``update`` is a law too (Python only): the bank calls its ``update``.
+(numba caches a kernel by its caller's file: after editing a kernel here, delete
+``__pycache__/pid.*.nbi``, or pid.py's compiled call keeps the old one.)
+
 :data:`LAWS` maps each ``law`` of the config's ``adaptation`` union to its class; a new law is
 one config model in ``config.Adaptation`` plus one class here (with its own numba kernel if it
-needs one), registered in the table. The PID itself is not touched.
+needs one, then also a ``KIND`` and its branch in :func:`adapt`), registered in the table.
+The PID itself is not touched.
 """
 from __future__ import annotations
 
@@ -30,24 +43,61 @@ from numba import njit
 from .config import (Adaptation, CertaintyEquivalenceAdaptation, ErrorEnergy, FrozenAdaptation, GainTriple,
                      LyapunovAdaptation, MitAdaptation)
 
+NO_KERNEL, MIT, LYAPUNOV, CERTAINTY_EQUIVALENCE = 0, 1, 2, 3
+"""The laws' ``KIND``: their branch in :func:`adapt` (NO_KERNEL: nothing to step, left out)."""
+
+
+class CompiledLaw:
+    """A law stepped by a numba kernel: its ``parameters`` (n, PARAMETERS) and ``state`` (n,
+    STATE) are its rows of two arrays, its own until a PID bank :meth:`adopt` s them into the
+    bank's (so one compiled call steps every law of the bank; the views are taken on access,
+    so a deep copy of the bank keeps the law's rows in the copy's arrays)."""
+
+    KIND = NO_KERNEL
+    PARAMETERS = STATE = 0  # columns
+
+    def _own(self, channels: Sequence[int]) -> None:
+        """Take ``channels`` and fresh arrays: parameters uninitialised, state nan."""
+        self.channels = np.array(channels, dtype=np.int64)
+        n = len(self.channels)
+        self._arrays = (np.empty((n, self.PARAMETERS)), np.full((n, self.STATE), np.nan))
+        self._rows = slice(0, n)
+
+    @property
+    def parameters(self) -> np.ndarray:
+        return self._arrays[0][self._rows, :self.PARAMETERS]
+
+    @property
+    def state(self) -> np.ndarray:
+        return self._arrays[1][self._rows, :self.STATE]
+
+    def adopt(self, parameters: np.ndarray, state: np.ndarray, rows: slice) -> None:
+        """Move this law's values into ``rows`` of a bank's ``parameters`` and ``state`` (at
+        least PARAMETERS and STATE columns) and keep them there from now on."""
+        parameters[rows, :self.PARAMETERS] = self.parameters
+        state[rows, :self.STATE] = self.state
+        self._arrays, self._rows = (parameters, state), rows
+
 
 @njit(cache=True, fastmath=False, error_model="numpy")
-def _mit_update(channels, mu, gains, gain_min, gain_max, e, e1, e2, s, s_clip, unsaturated):
-    """Eqs 33-35 on the rows ``channels`` of ``gains``; ``mu`` (len(channels), 3)."""
+def _mit_update(channels, parameters, state, gains, gain_min, gain_max, e, e1, e2, s, unsaturated, alpha_margin):
+    """Eqs 33-35 on the rows ``channels`` of ``gains``; ``parameters[i]`` = [mu_kp, mu_ki,
+    mu_kd, sensitivity_clip] (no state)."""
     for i in range(channels.shape[0]):
         j = channels[i]
         if unsaturated[j]:  # frozen while the actuator saturates
+            mu, s_clip = parameters[i], parameters[i, 3]
             r0 = e[j] - e1[j]  # du/dkp, du/dki, du/dkd of eq 32
             r1 = e[j]
             r2 = e[j] - 2.0 * e1[j] + e2[j]
             s_j = min(max(s[j], -s_clip), s_clip) if np.isfinite(s[j]) else 0.0
             gamma = e[j] * s_j  # persistent signal
-            gains[j, 0] = min(max(gains[j, 0] + mu[i, 0] * gamma * r0, gain_min[j, 0]), gain_max[j, 0])
-            gains[j, 1] = min(max(gains[j, 1] + mu[i, 1] * gamma * r1, gain_min[j, 1]), gain_max[j, 1])
-            gains[j, 2] = min(max(gains[j, 2] + mu[i, 2] * gamma * r2, gain_min[j, 2]), gain_max[j, 2])
+            gains[j, 0] = min(max(gains[j, 0] + mu[0] * gamma * r0, gain_min[j, 0]), gain_max[j, 0])
+            gains[j, 1] = min(max(gains[j, 1] + mu[1] * gamma * r1, gain_min[j, 1]), gain_max[j, 1])
+            gains[j, 2] = min(max(gains[j, 2] + mu[2] * gamma * r2, gain_min[j, 2]), gain_max[j, 2])
 
 
-class MitRule:
+class MitRule(CompiledLaw):
     """Eqs 33-35 with the persistent signal Gamma(k) = e(k) s(k) (docs/control.md):
 
         kp += mu_kp Gamma (e - e1),  ki += mu_ki Gamma e,  kd += mu_kd Gamma (e - 2 e1 + e2)
@@ -57,10 +107,15 @@ class MitRule:
     ``learning_rates`` (len(channels), 3): mu_kp, mu_ki, mu_kd per channel (>= 0).
     """
 
+    KIND, PARAMETERS = MIT, 4  # [mu_kp, mu_ki, mu_kd, sensitivity_clip] per law channel; no state
+
     def __init__(self, channels: Sequence[int], learning_rates, sensitivity_clip: float = np.inf) -> None:
-        self.channels = np.array(channels, dtype=np.int64)
-        self.learning_rates = np.array(learning_rates, dtype=float).reshape(len(self.channels), 3)
-        self.sensitivity_clip = float(sensitivity_clip)
+        self._own(channels)
+        self._set(learning_rates, sensitivity_clip)
+
+    def _set(self, learning_rates, sensitivity_clip: float) -> None:
+        self.parameters[:, :3] = np.array(learning_rates, dtype=float).reshape(len(self.channels), 3)
+        self.parameters[:, 3] = float(sensitivity_clip)
 
     @classmethod
     def from_config(cls, channels: Sequence[int], configs: Sequence[MitAdaptation],
@@ -68,12 +123,11 @@ class MitRule:
         return cls(channels, [c.learning_rates.as_tuple() for c in configs], sensitivity_clip)
 
     def reconfigure(self, configs: Sequence[MitAdaptation], sensitivity_clip: float) -> None:
-        self.learning_rates[:] = [c.learning_rates.as_tuple() for c in configs]
-        self.sensitivity_clip = float(sensitivity_clip)
+        self._set([c.learning_rates.as_tuple() for c in configs], sensitivity_clip)
 
     def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated, alpha_margin=np.inf) -> None:
-        _mit_update(self.channels, self.learning_rates, gains, gain_min, gain_max, e, e1, e2, s,
-                    self.sensitivity_clip, unsaturated)
+        _mit_update(self.channels, self.parameters, self.state, gains, gain_min, gain_max, e, e1, e2, s,
+                    unsaturated, float(alpha_margin))
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
@@ -140,7 +194,8 @@ def _error_energy_parameters(configs: Sequence[ErrorEnergy | None]):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
-def _lyapunov_update(channels, parameters, state, gains, gain_min, gain_max, e, unsaturated, alpha_margin):
+def _lyapunov_update(channels, parameters, state, gains, gain_min, gain_max, e, e1, e2, s, unsaturated,
+                     alpha_margin):
     """LyapunovLaw on the rows ``channels`` of ``gains``. Per law channel i: ``parameters[i]`` =
     the ERROR_ENERGY_COLUMNS, ``state[i]`` = [anchor (3), last (3), stall guard (2)] (the gains
     g_0, those this law left at its last step, the guard's filtered alpha margin and count)."""
@@ -157,7 +212,7 @@ def _lyapunov_update(channels, parameters, state, gains, gain_min, gain_max, e, 
             state[i, 3 + c] = gains[j, c]
 
 
-class LyapunovLaw:
+class LyapunovLaw(CompiledLaw):
     """Error-energy adaptation with dead zone, normalisation and leakage (config.LyapunovAdaptation):
 
         psi = x^2 / (error_scale^2 + x^2),  x = max(|e| - dead_zone, 0)
@@ -178,16 +233,15 @@ class LyapunovLaw:
     the channel's kp, which the tuned gains already carry. ``rates`` (len(channels), 3).
     """
 
+    KIND, PARAMETERS, STATE = LYAPUNOV, ERROR_ENERGY_COLUMNS, 8
+
     def __init__(self, channels: Sequence[int], rates, error_scale, dead_zone, leakage, stall_guard=None) -> None:
-        self.channels = np.array(channels, dtype=np.int64)
-        n = len(self.channels)
-        # one array of parameters and one of state, so one compiled call takes few arguments
-        self.parameters = np.empty((n, ERROR_ENERGY_COLUMNS))
+        # parameters: the ERROR_ENERGY_COLUMNS; state: [anchor g_0 (3), the gains this law left
+        # at its last step (3), the stall guard's filtered alpha margin and sample count], nan
+        # until the first step sets the anchor from the gains
+        self._own(channels)
         _set_error_energy_columns(self.parameters, rates, error_scale, dead_zone, leakage,
-                                  [None] * n if stall_guard is None else stall_guard)
-        # [anchor g_0 (3), the gains this law left at its last step (3), the stall guard's
-        # filtered alpha margin and sample count]; the anchor is set from the gains at the first step
-        self.state = np.full((n, 8), np.nan)
+                                  [None] * len(self.channels) if stall_guard is None else stall_guard)
 
     @classmethod
     def from_config(cls, channels: Sequence[int], configs: Sequence[LyapunovAdaptation],
@@ -198,19 +252,19 @@ class LyapunovLaw:
         _set_error_energy_columns(self.parameters, *_error_energy_parameters(configs))
 
     def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated, alpha_margin=np.inf) -> None:
-        _lyapunov_update(self.channels, self.parameters, self.state, gains, gain_min, gain_max, e, unsaturated,
-                         float(alpha_margin))
+        _lyapunov_update(self.channels, self.parameters, self.state, gains, gain_min, gain_max, e, e1, e2, s,
+                         unsaturated, float(alpha_margin))
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
-def _certainty_equivalence_update(channels, parameters, state, step, gains, gain_min, gain_max, e, s, unsaturated,
+def _certainty_equivalence_update(channels, parameters, state, gains, gain_min, gain_max, e, e1, e2, s, unsaturated,
                                   alpha_margin):
     """CertaintyEquivalenceLaw on the rows ``channels`` of ``gains``. Per law channel i:
     ``parameters[i]`` = CertaintyEquivalenceLaw.FIELDS' values, then the design gains' error
     energy, the ERROR_ENERGY_COLUMNS (rates 0: fixed); ``state[i]`` = [b_hat, ratio, anchor
-    (3), last (3), design (3), stall guard (2)] (the gains g_0 set from outside, those this law
-    left at its last step, g_0 after its error-energy step, the guard's filtered alpha margin
-    and count)."""
+    (3), last (3), design (3), stall guard (2), steps] (the gains g_0 set from outside, those
+    this law left at its last step, g_0 after its error-energy step, the guard's filtered alpha
+    margin and count, the steps since the start)."""
     for i in range(channels.shape[0]):
         j = channels[i]
         b0, smoothing, dead_zone, warmup = parameters[i, 0], parameters[i, 1], parameters[i, 2], parameters[i, 3]
@@ -224,7 +278,7 @@ def _certainty_equivalence_update(channels, parameters, state, step, gains, gain
             _error_energy_step(parameters[i, 7:10], parameters[i, 10], parameters[i, 11], parameters[i, 12], held,
                                state[i, 2:5], state[i, 8:11], gain_min[j], gain_max[j], e[j])
         sign = 1.0 if b0 > 0.0 else -1.0
-        if (step[0] >= warmup and unsaturated[j] and np.isfinite(s[j]) and np.isfinite(e[j])
+        if (state[i, 13] >= warmup and unsaturated[j] and np.isfinite(s[j]) and np.isfinite(e[j])
                 and abs(e[j]) > dead_zone):
             state[i, 0] += smoothing * (s[j] - state[i, 0])  # low-pass of the identified b
         magnitude = min(max(sign * state[i, 0], abs(b0) / ratio_max), abs(b0) / ratio_min)
@@ -233,10 +287,10 @@ def _certainty_equivalence_update(channels, parameters, state, step, gains, gain
         for c in range(3):
             gains[j, c] = min(max(state[i, 1] * state[i, 8 + c], gain_min[j, c]), gain_max[j, c])
             state[i, 5 + c] = gains[j, c]
-    step[0] += 1
+        state[i, 13] += 1.0
 
 
-class CertaintyEquivalenceLaw:
+class CertaintyEquivalenceLaw(CompiledLaw):
     """Indirect adaptation: the tuned loop gain restored from the identified control effectiveness
     (config.CertaintyEquivalenceAdaptation):
 
@@ -266,20 +320,21 @@ class CertaintyEquivalenceLaw:
     breaks the linear model the identifier fits).
     """
 
+    FIELDS = ("nominal_sensitivity", "smoothing", "dead_zone", "warmup_samples", "ratio_min", "ratio_max", "rate")
+    """The config fields, in the constructor's order and as the first columns of ``parameters``."""
+    KIND, PARAMETERS, STATE = CERTAINTY_EQUIVALENCE, len(FIELDS) + ERROR_ENERGY_COLUMNS, 14
+
     def __init__(self, channels: Sequence[int], nominal_sensitivity, smoothing, dead_zone, warmup_samples,
                  ratio_min, ratio_max, rate) -> None:
-        self.channels = np.array(channels, dtype=np.int64)
-        n = len(self.channels)
-        # one array of parameters and one of state, so one compiled call takes few arguments
-        self.parameters = np.empty((n, len(self.FIELDS) + ERROR_ENERGY_COLUMNS))  # FIELDS, then the error energy
+        # parameters: FIELDS, then the error energy; state: [b_hat, ratio r = b_0 / b_hat, anchor
+        # g_0 (3), last gains (3), design gains (3), the stall guard's filtered alpha margin and
+        # sample count, the steps since the start]
+        self._own(channels)
         self._set((nominal_sensitivity, smoothing, dead_zone, warmup_samples, ratio_min, ratio_max, rate))
-        self._set_error_energy([None] * n)
-        # [b_hat, ratio r = b_0 / b_hat, anchor g_0 (3), last gains (3), design gains (3),
-        # the stall guard's filtered alpha margin and sample count]
-        self.state = np.full((n, 13), np.nan)
+        self._set_error_energy([None] * len(self.channels))
         self.state[:, 0] = self.parameters[:, 0]  # the estimate starts at the nominal vehicle's
         self.state[:, 1] = 1.0  # the gains' scale; the anchor is set from the gains at the first step
-        self.step = np.zeros(1, dtype=np.int64)  # steps since the start
+        self.state[:, 13] = 0.0  # steps, exact as a float
 
     def _set(self, values) -> None:
         for column, value in enumerate(values):  # warmup_samples too: integers are exact as floats
@@ -299,21 +354,20 @@ class CertaintyEquivalenceLaw:
     def _parameters(configs: Sequence[CertaintyEquivalenceAdaptation]):
         return tuple([getattr(c, name) for c in configs] for name in CertaintyEquivalenceLaw.FIELDS)
 
-    FIELDS = ("nominal_sensitivity", "smoothing", "dead_zone", "warmup_samples", "ratio_min", "ratio_max", "rate")
-    """The config fields, in the constructor's order and as the columns of ``parameters``."""
-
     def reconfigure(self, configs: Sequence[CertaintyEquivalenceAdaptation], sensitivity_clip: float) -> None:
         self._set(self._parameters(configs))
         self._set_error_energy([c.error_energy for c in configs])
 
     def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated, alpha_margin=np.inf) -> None:
-        _certainty_equivalence_update(self.channels, self.parameters, self.state, self.step, gains, gain_min,
-                                      gain_max, e, s, unsaturated, float(alpha_margin))
+        _certainty_equivalence_update(self.channels, self.parameters, self.state, gains, gain_min, gain_max, e, e1,
+                                      e2, s, unsaturated, float(alpha_margin))
 
 
 class FrozenGains:
     """No adaptation: the gains stay where they were set (the numbers of MitRule with every
     learning rate 0)."""
+
+    KIND = NO_KERNEL
 
     def __init__(self, channels: Sequence[int]) -> None:
         self.channels = np.array(channels, dtype=np.int64)
@@ -328,6 +382,25 @@ class FrozenGains:
 
     def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated, alpha_margin=np.inf) -> None:
         pass
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
+def adapt(kinds, starts, channels, parameters, state, gains, gain_min, gain_max, e, e1, e2, s, unsaturated,
+          alpha_margin):
+    """Every compiled law of a bank in one call: law i (``KIND`` ``kinds[i]``) owns the rows
+    ``starts[i]:starts[i + 1]`` of ``channels``, ``parameters`` and ``state`` (CompiledLaw.adopt)
+    and steps on them with the bank's arrays, as its own ``update`` would."""
+    for i in range(kinds.shape[0]):
+        kind, rows = kinds[i], slice(starts[i], starts[i + 1])
+        if kind == MIT:
+            _mit_update(channels[rows], parameters[rows], state[rows], gains, gain_min, gain_max, e, e1, e2, s,
+                        unsaturated, alpha_margin)
+        elif kind == LYAPUNOV:
+            _lyapunov_update(channels[rows], parameters[rows], state[rows], gains, gain_min, gain_max, e, e1, e2, s,
+                             unsaturated, alpha_margin)
+        elif kind == CERTAINTY_EQUIVALENCE:
+            _certainty_equivalence_update(channels[rows], parameters[rows], state[rows], gains, gain_min, gain_max, e,
+                                          e1, e2, s, unsaturated, alpha_margin)
 
 
 LAWS: dict[str, type[MitRule] | type[LyapunovLaw] | type[CertaintyEquivalenceLaw] | type[FrozenGains]] = {

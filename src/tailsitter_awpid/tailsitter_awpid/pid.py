@@ -21,12 +21,15 @@ the output comes back symmetrically; a long saturation still winds up only rho /
 ~ T_m / dt increments' worth.
 
 The per-sample arithmetic is numba kernels (no fastmath: IEEE-exact, the same numbers in the
-in-process runner and in the awpid node).
+in-process runner and in the awpid node): the laws with a kernel (adaptation.CompiledLaw) and
+eq 32 are one compiled call a step, :func:`_adapt_and_increment`.
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
+
+from .adaptation import NO_KERNEL, CompiledLaw, adapt as adapt_laws
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
@@ -44,6 +47,15 @@ def _increment(gains, u_min, u_max, u, m, rho, e, e1, e2, unsaturated):
         unsaturated[j] = u_min[j] < u[j] < u_max[j]
         e2[j] = e1[j]
         e1[j] = e[j]
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
+def _adapt_and_increment(kinds, starts, channels, parameters, state, gains, gain_min, gain_max, u_min, u_max, u, m,
+                         rho, e1, e2, unsaturated, e, s, alpha_margin):
+    """The compiled laws (adaptation.adapt), then eq 32 (``_increment``): one step of the bank in one call."""
+    adapt_laws(kinds, starts, channels, parameters, state, gains, gain_min, gain_max, e, e1, e2, s, unsaturated,
+               alpha_margin)
+    _increment(gains, u_min, u_max, u, m, rho, e, e1, e2, unsaturated)
 
 
 class AdaptiveIncrementalPID:
@@ -74,11 +86,32 @@ class AdaptiveIncrementalPID:
         named = [int(j) for law in self.laws for j in law.channels]
         if len(named) != len(set(named)) or not all(0 <= j < len(self.u) for j in named):
             raise ValueError(f"laws: each channel 0..{len(self.u) - 1} may have one law, got channels {named}")
+        self._python_laws = [law for law in self.laws if not isinstance(law, CompiledLaw)]
         self.e1 = np.zeros_like(self.u)  # e(k-1)
         self.e2 = np.zeros_like(self.u)  # e(k-2)
+        laws = self._adopt([law for law in self.laws if isinstance(law, CompiledLaw) and law.KIND != NO_KERNEL])
+        # the arguments of the one compiled call a step but e, s and alpha_margin (the arrays
+        # are never replaced, only written into)
+        self._arguments = None if laws is None else (
+            *laws, self.gains, self.gain_min, self.gain_max, self.u_min, self.u_max, self.u, self.m, self.rho,
+            self.e1, self.e2, self.unsaturated)
         # channels whose history restarts from the next error (all but zero_history at the start)
         self._restart = ~self.zero_history
         self._restart_pending = bool(self._restart.any())
+
+    @staticmethod
+    def _adopt(laws: list) -> tuple | None:
+        """The compiled ``laws``' rows in shared arrays, for one compiled call a step: (kinds,
+        starts, channels, parameters, state) as adaptation.adapt takes them (None: no law)."""
+        if not laws:
+            return None
+        starts = np.cumsum([0] + [len(law.channels) for law in laws])
+        parameters = np.zeros((starts[-1], max(law.PARAMETERS for law in laws)))
+        state = np.zeros((starts[-1], max(law.STATE for law in laws)))
+        for law, start, stop in zip(laws, starts[:-1], starts[1:]):
+            law.adopt(parameters, state, slice(int(start), int(stop)))
+        return (np.array([law.KIND for law in laws], dtype=np.int64), starts.astype(np.int64),
+                np.concatenate([law.channels for law in laws]), parameters, state)
 
     def hold_at_lower_limit(self, channel: int) -> None:
         """Force a channel's output to its lower limit; its next increment starts from there."""
@@ -135,9 +168,12 @@ class AdaptiveIncrementalPID:
             self._restart_pending = False
         if adapt:
             s = np.asarray(s, dtype=float)
-            for law in self.laws:
+            for law in self._python_laws:
                 law.update(self.gains, self.gain_min, self.gain_max, e, self.e1, self.e2, s, self.unsaturated,
                            alpha_margin)
-        _increment(self.gains, self.u_min, self.u_max, self.u, self.m, self.rho, e, self.e1, self.e2,
-                   self.unsaturated)
+        if adapt and self._arguments is not None:
+            _adapt_and_increment(*self._arguments, e, s, float(alpha_margin))
+        else:
+            _increment(self.gains, self.u_min, self.u_max, self.u, self.m, self.rho, e, self.e1, self.e2,
+                       self.unsaturated)
         return self.u.copy()
