@@ -5,7 +5,9 @@ Quaternions are scalar-first ``e = (e0, e1, e2, e3)`` rotating body FRD to NED, 
 thousands of steps per second), so they work on plain float tuples. ``multiply`` (Hamilton
 product) and ``from_euler`` (ZYX Euler angles to quaternion) are tailsitter_sim.frames'
 tuple functions, so each formula has one place; the rotations here and the array rotation
-matrix of tailsitter_sim.frames are checked against each other in tests/awpid.
+matrix of tailsitter_sim.frames are checked against each other in tests/awpid. The functions
+marked ``register_jitable`` are also called from compiled code (the metrics' attitude errors,
+the level-flight guidance's loops) with the same numbers.
 """
 from __future__ import annotations
 
@@ -83,18 +85,21 @@ def tilt_from_up(b: Vec3) -> Quat:
     return (w / n, x / n, y / n, 0.0)
 
 
+@register_jitable
 def yaw_of(e: Quat) -> float:
     """ZYX yaw psi (rad); used in level flight only (undefined at theta = 90 deg)."""
     e0, e1, e2, e3 = e
     return math.atan2(2.0 * (e0 * e3 + e1 * e2), e0 * e0 + e1 * e1 - e2 * e2 - e3 * e3)
 
 
+@register_jitable
 def pitch_of(e: Quat) -> float:
     """ZYX pitch theta (rad), in [-pi/2, pi/2]."""
     e0, e1, e2, e3 = e
     return math.asin(max(-1.0, min(1.0, 2.0 * (e0 * e2 - e1 * e3))))
 
 
+@register_jitable
 def wrap_angle(angle: float) -> float:
     """Wrap to [-pi, pi)."""
     return (angle + math.pi) % (2.0 * math.pi) - math.pi

@@ -19,10 +19,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+from tailsitter_sim.jit import exact_jit
+
 from .attitude import Quat, Vec3, from_euler, multiply, pitch_of, tilt_from_up, wrap_angle, yaw_of
-from .config import (BackTransitionGuidance, CruiseGuidance, FrontTransitionGuidance, HoverHoldGuidance,
-                     LandingGuidance, ModeGuidance as GuidanceConfig, PitchLoop, RouteGuidance,
-                     TECSCruiseGuidance, TakeoffGuidance)
+from .config import (BackTransitionGuidance, FrontTransitionGuidance, HoverHoldGuidance, LandingGuidance,
+                     ModeGuidance as GuidanceConfig, PitchLoop, RouteGuidance, TakeoffGuidance)
 from .route import PathTracker, build_path
 from .wind import WindEstimate
 
@@ -304,91 +306,145 @@ class LandingHover(HoverGuidance):
         return tilt
 
 
+LEVEL_FIELDS = ("airspeed_mps", "theta_trim_rad", "max_pitch_offset_rad", "max_alpha_rad", "kp_psi", "max_bank_rad",
+                "kp_h", "kd_h", "kp_Va", "speed_weight", "kp_balance", "kd_balance", "ki_speed", "max_speed_integral_rad")
+"""The config fields the level flight's compiled loops read (0 where a kind has none)."""
+LEVEL_PARAMETERS = np.dtype([(name, np.float64) for name in LEVEL_FIELDS]
+                            + [(name, np.float64) for name in ("airspeed_sq", "pitch_gain", "energy_balance",
+                                                               "gravity", "dt")])
+"""The compiled loops' copy of the config (one record, written by ``reconfigure``): LEVEL_FIELDS,
+then airspeed_mps ** 2 (CPython's power: numba's x ** 2 is x * x, which differs in the last bit),
+the pitch filter's gain dt / (pitch_filter_s + dt) (1 = no filter), 1.0 for the energy balance
+(TECS) or 0.0 for the kp_h loop, gravity (m/s^2) and dt (s)."""
+LEVEL_STATE = np.dtype([("pitch_offset", np.float64), ("speed_integral", np.float64)])
+"""The loops' state (one record): the low-passed pitch offset (rad; nan before the first step)
+and the speed integral of (Va - Va_ref) dt (m)."""
+
+
+@exact_jit
+def _pitch_offset(parameters, state, h_err, hdot, Va):
+    """Pitch offset (rad) from the altitude error (m), climb rate (m/s) and airspeed (m/s): the
+    energy balance (config.EnergyBalance, advancing the speed integral), or kp_h h_err - kd_h
+    hdot - kp_Va (Va_ref - Va) (config.CruiseGuidance: a speed deficit lowers the nose)."""
+    p, s = parameters[0], state[0]
+    if p.energy_balance == 0.0:
+        return p.kp_h * h_err - p.kd_h * hdot - p.kp_Va * (p.airspeed_mps - Va)
+    w = p.speed_weight
+    kinetic_err = (p.airspeed_sq - Va * Va) / (2.0 * p.gravity)  # m
+    balance_err = (2.0 - w) * h_err - w * kinetic_err
+    offset = p.kp_balance * balance_err - p.kd_balance * (2.0 - w) * hdot
+    if p.ki_speed > 0.0:  # too fast for long: nose up (the surplus goes into height)
+        bound = p.max_speed_integral_rad / p.ki_speed  # m: no windup beyond the limit
+        s.speed_integral = min(bound, max(-bound, s.speed_integral + p.dt * (Va - p.airspeed_mps)))
+        offset += p.ki_speed * s.speed_integral
+    return offset
+
+
+@exact_jit
+def _pitch_reference(parameters, state, h_ref, h, hdot, Va, e, alpha):
+    """theta_ref (rad) of the longitudinal loop (config.PitchLoop): trim plus the limited,
+    low-passed :func:`_pitch_offset`, never above theta + max_alpha_rad - alpha (the stall limiter)."""
+    p, s = parameters[0], state[0]
+    pitch_offset = _pitch_offset(parameters, state, h_ref - h, hdot, Va)
+    pitch_offset = min(p.max_pitch_offset_rad, max(-p.max_pitch_offset_rad, pitch_offset))
+    if np.isnan(s.pitch_offset):
+        s.pitch_offset = pitch_offset
+    else:
+        s.pitch_offset += p.pitch_gain * (pitch_offset - s.pitch_offset)
+    theta_ref = p.theta_trim_rad + s.pitch_offset
+    return min(theta_ref, pitch_of(e) + p.max_alpha_rad - alpha)  # stall limiter
+
+
+@exact_jit
+def _cruise_reference(parameters, state, t, t0, pn0, pe0, h_ref, psi_ref, h, hdot, Va, e, alpha):
+    """(p_ref, v_ref, e_ref) of the straight-and-level cruise along psi_ref from (pn0, pe0) at
+    t0 (NED, m, s), at h_ref (m): the pitch of :func:`_pitch_reference`, the bank
+    kp_psi wrap(psi_ref - psi) (limited)."""
+    p = parameters[0]
+    psi = yaw_of(e)
+    theta_ref = _pitch_reference(parameters, state, h_ref, h, hdot, Va, e, alpha)
+    phi_ref = min(p.max_bank_rad, max(-p.max_bank_rad, p.kp_psi * wrap_angle(psi_ref - psi)))
+    e_ref = from_euler(phi_ref, theta_ref, psi_ref)
+    vn, ve = p.airspeed_mps * math.cos(psi_ref), p.airspeed_mps * math.sin(psi_ref)
+    return (pn0 + vn * (t - t0), pe0 + ve * (t - t0), -h_ref), (vn, ve, 0.0), e_ref
+
+
 class CruiseHoldGuidance:
     """Straight and level cruise: airspeed, start altitude and start heading held; the pitch
-    offset kp_h (h_ref - h) - kd_h hdot - kp_Va (Va_ref - Va) (:meth:`_pitch_offset`)."""
+    offset kp_h (h_ref - h) - kd_h hdot - kp_Va (Va_ref - Va) (:func:`_pitch_offset`).
+
+    The loops are compiled (:func:`_cruise_reference`, IEEE-exact: the numbers of the same
+    formulas in CPython); their config is a record (LEVEL_PARAMETERS) that :meth:`reconfigure`
+    writes, their state another (LEVEL_STATE)."""
+
+    ENERGY_BALANCE = False  # the pitch offset's loop: the kp_h loop, or TECS's energy balance
 
     def __init__(self, cfg: PitchLoop, gravity: float, dt: float) -> None:
         self.cfg = cfg
         self.dt = dt
         self.gravity = gravity
         self.start: tuple[float, Vec3, float, float] | None = None  # t0, p0, h0, psi0
-        self.pitch_offset: float | None = None  # rad, the low-passed offset
         self.speed_before: float | None = None  # m/s, the track's speed until an airspeed change
+        self.parameters = np.zeros(1, LEVEL_PARAMETERS)
+        self.state = np.zeros(1, LEVEL_STATE)
+        self.state[0]["pitch_offset"] = np.nan  # none yet
         self.reconfigure(cfg)
 
     def reconfigure(self, cfg: PitchLoop) -> None:
-        """New values between two steps; the latched start altitude and heading are kept, and
-        after a new ``airspeed_mps`` the reference position goes on along the track from where
-        it is at the next step (no jump)."""
+        """New values between two steps; the latched start altitude and heading, the pitch
+        offset and the speed integral are kept, and after a new ``airspeed_mps`` the reference
+        position goes on along the track from where it is at the next step (no jump)."""
         if self.start is not None and self.speed_before is None and cfg.airspeed_mps != self.cfg.airspeed_mps:
             self.speed_before = self.cfg.airspeed_mps
         self.cfg = cfg
-        self.pitch_gain = self.dt / (cfg.pitch_filter_s + self.dt)  # 1 = no filter
+        p = self.parameters[0]
+        for name in LEVEL_FIELDS:
+            p[name] = getattr(cfg, name, 0.0)
+        p["airspeed_sq"] = cfg.airspeed_mps ** 2
+        p["pitch_gain"] = self.dt / (cfg.pitch_filter_s + self.dt)  # 1 = no filter
+        p["energy_balance"] = 1.0 if self.ENERGY_BALANCE else 0.0
+        p["gravity"], p["dt"] = self.gravity, self.dt
 
     def reference(self, t: float, p_ned: Vec3, v_ned: Vec3, e: Quat, Va: float, alpha: float,
                   wind: WindEstimate) -> Reference:
         """Reference at time ``t`` (s) from the measured NED position/velocity, attitude, the
         (filtered) airspeed ``Va`` (m/s) and the vane's angle of attack ``alpha`` (rad), both
         relative to the air, gusts included."""
-        cfg = self.cfg
-        psi = yaw_of(e)
         if self.start is None:
-            self.start = (t, p_ned, -p_ned[2], psi)
+            self.start = (t, p_ned, -p_ned[2], yaw_of(e))
         elif self.speed_before is not None:  # re-anchor the track where the old speed took it
             t0, p0, h_ref, psi_ref = self.start
             run = self.speed_before * (t - t0)
             self.start = (t, (p0[0] + run * math.cos(psi_ref), p0[1] + run * math.sin(psi_ref), p0[2]), h_ref, psi_ref)
             self.speed_before = None
         t0, p0, h_ref, psi_ref = self.start
-        theta_ref = self.pitch_reference(h_ref, -p_ned[2], -v_ned[2], Va, e, alpha)
-        phi_ref = min(cfg.max_bank_rad, max(-cfg.max_bank_rad, cfg.kp_psi * wrap_angle(psi_ref - psi)))
-        e_ref = from_euler(phi_ref, theta_ref, psi_ref)
-        vn, ve = cfg.airspeed_mps * math.cos(psi_ref), cfg.airspeed_mps * math.sin(psi_ref)
-        p_ref = (p0[0] + vn * (t - t0), p0[1] + ve * (t - t0), -h_ref)
-        return Reference(p_ref, (vn, ve, 0.0), e_ref, cfg.airspeed_mps, h_ref,
-                         alpha_margin_rad=cfg.max_alpha_rad - alpha)
+        p_ref, v_ref, e_ref = _cruise_reference(self.parameters, self.state, t, t0, p0[0], p0[1], h_ref, psi_ref,
+                                                -p_ned[2], -v_ned[2], Va, e, alpha)
+        cfg = self.cfg
+        return Reference(p_ref, v_ref, e_ref, cfg.airspeed_mps, h_ref, alpha_margin_rad=cfg.max_alpha_rad - alpha)
 
     def pitch_reference(self, h_ref: float, h: float, hdot: float, Va: float, e: Quat, alpha: float) -> float:
-        """theta_ref (rad) of the longitudinal loop (config.PitchLoop) for the altitude
-        reference ``h_ref`` (m) at the measured altitude ``h`` (m), climb rate ``hdot`` (m/s),
-        airspeed ``Va`` (m/s), attitude ``e`` and angle of attack ``alpha`` (rad)."""
-        cfg = self.cfg
-        pitch_offset = self._pitch_offset(h_ref - h, hdot, Va)
-        pitch_offset = min(cfg.max_pitch_offset_rad, max(-cfg.max_pitch_offset_rad, pitch_offset))
-        if self.pitch_offset is None:
-            self.pitch_offset = pitch_offset
-        else:
-            self.pitch_offset += self.pitch_gain * (pitch_offset - self.pitch_offset)
-        theta_ref = cfg.theta_trim_rad + self.pitch_offset
-        return min(theta_ref, pitch_of(e) + cfg.max_alpha_rad - alpha)  # stall limiter
+        """theta_ref (rad) of the longitudinal loop (config.PitchLoop, :func:`_pitch_reference`)
+        for the altitude reference ``h_ref`` (m) at the measured altitude ``h`` (m), climb rate
+        ``hdot`` (m/s), airspeed ``Va`` (m/s), attitude ``e`` and angle of attack ``alpha`` (rad)."""
+        return _pitch_reference(self.parameters, self.state, h_ref, h, hdot, Va, e, alpha)
 
     def _pitch_offset(self, h_err: float, hdot: float, Va: float) -> float:
-        """Pitch offset (rad) from the altitude error (m), climb rate (m/s) and airspeed (m/s):
-        altitude and speed share the pitch (a speed deficit lowers the nose)."""
-        cfg: CruiseGuidance = self.cfg
-        return cfg.kp_h * h_err - cfg.kd_h * hdot - cfg.kp_Va * (cfg.airspeed_mps - Va)
+        """Pitch offset (rad) from the altitude error (m), climb rate (m/s) and airspeed (m/s)
+        (:func:`_pitch_offset`; a step of the speed integral where there is one)."""
+        return _pitch_offset(self.parameters, self.state, h_err, hdot, Va)
+
+    @property
+    def speed_integral(self) -> float:
+        """m, the integral of (Va - Va_ref) dt (kept across reconfigure)."""
+        return float(self.state[0]["speed_integral"])
 
 
 class TECSCruise(CruiseHoldGuidance):
     """Cruise by total-energy control: the pitch offset flies the energy balance (config.
     EnergyBalance); the throttle channel tracks the total energy (error signal ``E``)."""
 
-    def __init__(self, cfg: TECSCruiseGuidance | RouteGuidance, gravity: float, dt: float) -> None:
-        super().__init__(cfg, gravity, dt)
-        self.speed_integral = 0.0  # m, the integral of (Va - Va_ref) dt (kept across reconfigure)
-
-    def _pitch_offset(self, h_err: float, hdot: float, Va: float) -> float:
-        cfg: TECSCruiseGuidance | RouteGuidance = self.cfg
-        w = cfg.speed_weight
-        kinetic_err = (cfg.airspeed_mps ** 2 - Va * Va) / (2.0 * self.gravity)  # m
-        balance_err = (2.0 - w) * h_err - w * kinetic_err
-        offset = cfg.kp_balance * balance_err - cfg.kd_balance * (2.0 - w) * hdot
-        if cfg.ki_speed > 0.0:  # too fast for long: nose up (the surplus goes into height)
-            bound = cfg.max_speed_integral_rad / cfg.ki_speed  # m: no windup beyond the limit
-            self.speed_integral = min(bound, max(-bound, self.speed_integral + self.dt * (Va - cfg.airspeed_mps)))
-            offset += cfg.ki_speed * self.speed_integral
-        return offset
+    ENERGY_BALANCE = True
 
 
 class RouteFollowing(TECSCruise):

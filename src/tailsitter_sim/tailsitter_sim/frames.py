@@ -58,8 +58,10 @@ def quaternion_from_euler(phi: float, theta: float, psi: float) -> np.ndarray:
     return np.array(quaternion_tuple_from_euler(phi, theta, psi))
 
 
+@register_jitable
 def quaternion_tuple_from_euler(phi: float, theta: float, psi: float) -> tuple[float, float, float, float]:
-    """``quaternion_from_euler`` as a tuple of floats (the controller's scalar fast path uses it)."""
+    """``quaternion_from_euler`` as a tuple of floats (the controller's scalar fast path uses it;
+    also callable from compiled code: ``register_jitable``)."""
     cph, sph = math.cos(phi / 2), math.sin(phi / 2)
     cth, sth = math.cos(theta / 2), math.sin(theta / 2)
     cps, sps = math.cos(psi / 2), math.sin(psi / 2)
