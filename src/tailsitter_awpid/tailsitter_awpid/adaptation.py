@@ -23,8 +23,9 @@ in arrays the bank shares, :meth:`CompiledLaw.adopt`), and its kernel has the co
 
     kernel(channels, parameters, state, gains, gain_min, gain_max, e, e1, e2, s, unsaturated, alpha_margin)
 
-that :func:`adapt` calls by ``KIND`` and the law's own ``update`` calls directly. Any other
-object with ``channels`` and ``update`` is a law too (Python only): the bank calls its ``update``.
+that :func:`adapt` calls by ``KIND`` and the law's own ``update`` calls directly. A law with
+``KIND`` NO_KERNEL has nothing to step (:class:`FrozenGains`). Any other object with
+``channels`` and ``update`` is a law too (Python only): the bank calls its ``update``.
 (numba caches a kernel by its caller's file: after editing a kernel here, delete
 ``__pycache__/pid.*.nbi``, or pid.py's compiled call keeps the old one.)
 
