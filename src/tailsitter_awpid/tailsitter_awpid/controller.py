@@ -18,7 +18,7 @@ from .adaptation import make_laws
 from .air_data import AirDataEKF
 from .airspeed import ComplementaryAirspeed
 from .attitude import attitude_error, rotate, rotate_inverse
-from .config import CHANNELS, Y12_NAMES, ControllerConfig, changed_paths
+from .config import CHANNELS, ERROR_NAMES, Y12_NAMES, ControllerConfig, changed_paths
 from .guidance import make_guidance
 from .pid import AdaptiveIncrementalPID
 from .wind import make_wind_estimator
@@ -38,8 +38,9 @@ class ControllerOutput:
     gains: (4, 3) kp ki kd per channel, the gains used for ``command``.
     errors: (4,) the channel errors e(k) the PIDs saw.
     events: names of events that happened at this step (e.g. "motor_cut").
-    signals: the error signals by name (ERROR_NAMES order; reference minus measurement, units
-        of config.ERROR_NAMES) from which the channel errors were composed.
+    signal_values: the error signals (reference minus measurement, units of
+        config.ERROR_NAMES) in ERROR_NAMES order, from which the channel errors were composed;
+        :attr:`signals` has them by name.
     wind_ned: (3,) the wind estimate the guidance used (wind.py; m/s, NED).
     air_data: (3,) the air data the guidance used, [Va alpha beta] (m/s, rad): Va from the
         air-data estimator (air_data.py), or the filtered pitot without one; alpha and beta the
@@ -51,9 +52,15 @@ class ControllerOutput:
     gains: np.ndarray
     errors: np.ndarray
     events: tuple[str, ...] = ()
-    signals: Mapping[str, float] | None = None
+    signal_values: tuple[float, ...] | None = None
     wind_ned: np.ndarray | None = None  # (3,) the wind estimate (m/s, NED, where the air moves to)
     air_data: np.ndarray | None = None  # (3,) [Va alpha beta] the step flew on (m/s, rad)
+
+    @property
+    def signals(self) -> Mapping[str, float] | None:
+        """The error signals by name (ERROR_NAMES order), built on access: a flight reads them
+        rarely, and a dict each step costs about 1 us."""
+        return None if self.signal_values is None else dict(zip(ERROR_NAMES, self.signal_values))
 
 
 def _memory_factors(config: ControllerConfig) -> list[float]:
@@ -73,8 +80,10 @@ class Controller:
     def __init__(self, config: ControllerConfig, initial_command: np.ndarray) -> None:
         self.config = config
         channels = config.channels.ordered()
-        # channel error = sum of weight * error signal over the channel's (name, weight) terms
-        self._error_terms = [list(ch.error.items()) for ch in channels]
+        # channel error = sum of weight * error signal over the channel's terms, as (index in
+        # ERROR_NAMES, weight) in the config's order
+        self._error_terms = [[(ERROR_NAMES.index(name), weight) for name, weight in ch.error.items()]
+                             for ch in channels]
         n_inputs = len(CHANNELS)  # flat index of [row_j, j] in the (12, 4) sensitivity
         self._sensitivity_index = np.array(
             [Y12_NAMES.index(ch.sensitivity_output) * n_inputs + j for j, ch in enumerate(channels)])
@@ -166,13 +175,14 @@ class Controller:
         s = sensitivity.take(self._sensitivity_index)
         return s if self._sensitivity_signs is None else s * self._sensitivity_signs
 
-    def _channel_errors(self, signals: Mapping[str, float]) -> np.ndarray:
-        """(4,) e_j = sum_i w_ji * signal_i over the channel's terms (a plain loop: 4 x 2-3 terms)."""
+    def _channel_errors(self, signals: Sequence[float]) -> np.ndarray:
+        """(4,) e_j = sum_i w_ji * signal_i over the channel's terms (a plain loop: 4 x 2-3
+        terms), ``signals`` in ERROR_NAMES order."""
         errors = []
         for terms in self._error_terms:
             e = 0.0
-            for name, weight in terms:
-                e += weight * signals[name]
+            for index, weight in terms:
+                e += weight * signals[index]
             errors.append(e)
         return np.array(errors)
 
@@ -204,15 +214,16 @@ class Controller:
         ref = self.guidance.reference(t, p_ned, v_ned, e, Va, alpha, wind)
         v_ref = rotate_inverse(e, ref.v_ned)
         att = attitude_error(e, ref.e)
-        signals = {  # every name of ERROR_NAMES, in its order
-            "pn": ref.p_ned[0] - pn, "pe": ref.p_ned[1] - pe, "pd": ref.p_ned[2] - pd,
-            "u": v_ref[0] - u, "v": v_ref[1] - v, "w": v_ref[2] - w,
-            "p": -p, "q": -q, "r": -r,  # the rate reference is zero
-            "phi": att[0], "theta": att[1], "psi": att[2],
-            "Va": ref.Va - Va, "h": ref.h + pd,  # airspeed hold on the filtered measured Va
-            "E": ref.h + pd + (ref.Va * ref.Va - Va * Va) / (2.0 * self.config.gravity_mps2),  # TECS
-            "hdot": v_ned[2] - ref.v_ned[2],  # climb rate -vd, reference minus measurement
-        }
+        signals = (  # every signal of ERROR_NAMES, in its order
+            ref.p_ned[0] - pn, ref.p_ned[1] - pe, ref.p_ned[2] - pd,  # pn pe pd
+            v_ref[0] - u, v_ref[1] - v, v_ref[2] - w,  # u v w
+            -p, -q, -r,  # p q r: the rate reference is zero
+            att[0], att[1], att[2],  # phi theta psi
+            ref.Va - Va,  # Va: airspeed hold on the estimated Va
+            ref.h + pd,  # h
+            ref.h + pd + (ref.Va * ref.Va - Va * Va) / (2.0 * self.config.gravity_mps2),  # E: TECS's total energy
+            v_ned[2] - ref.v_ned[2],  # hdot: climb rate -vd, reference minus measurement
+        )
         errors = self._channel_errors(signals)
         events: tuple[str, ...] = ()
         if ref.motor_cut and not self._motor_cut:

@@ -306,8 +306,9 @@ class LandingHover(HoverGuidance):
         return tilt
 
 
-LEVEL_FIELDS = ("airspeed_mps", "theta_trim_rad", "max_pitch_offset_rad", "max_alpha_rad", "kp_psi", "max_bank_rad",
-                "kp_h", "kd_h", "kp_Va", "speed_weight", "kp_balance", "kd_balance", "ki_speed", "max_speed_integral_rad")
+LEVEL_FIELDS = ("airspeed_mps", "theta_trim_rad", "max_pitch_offset_rad", "max_alpha_rad", "kp_psi",
+                "max_bank_rad", "kp_h", "kd_h", "kp_Va", "speed_weight", "kp_balance", "kd_balance", "ki_speed",
+                "max_speed_integral_rad")
 """The config fields the level flight's compiled loops read (0 where a kind has none)."""
 LEVEL_PARAMETERS = np.dtype([(name, np.float64) for name in LEVEL_FIELDS]
                             + [(name, np.float64) for name in ("airspeed_sq", "pitch_gain", "energy_balance",

@@ -185,5 +185,5 @@ class MissionController:
             self._abort(reason, out.command, tuple(e.tolist()))
         elif key is not None:
             self._enter(key, out.command, tuple(e.tolist()))
-        return MissionOutput(out.command, out.reference, out.gains, out.errors, tuple(events), out.signals,
+        return MissionOutput(out.command, out.reference, out.gains, out.errors, tuple(events), out.signal_values,
                              out.wind_ned, out.air_data, flying)
