@@ -435,11 +435,6 @@ class CruiseHoldGuidance:
         (:func:`_pitch_offset`; a step of the speed integral where there is one)."""
         return _pitch_offset(self.parameters, self.state, h_err, hdot, Va)
 
-    @property
-    def speed_integral(self) -> float:
-        """m, the integral of (Va - Va_ref) dt (kept across reconfigure)."""
-        return float(self.state[0]["speed_integral"])
-
 
 class TECSCruise(CruiseHoldGuidance):
     """Cruise by total-energy control: the pitch offset flies the energy balance (config.
