@@ -1,4 +1,5 @@
 """The AWPID controller on the real plant (no identifier: a finite-difference sensitivity)."""
+import dataclasses
 import math
 import typing
 
@@ -198,3 +199,28 @@ def test_reseed_by_channel_name_restarts_only_that_pid():
     np.testing.assert_array_equal(out.command[others], ref.command[others])
     with pytest.raises(ValueError, match="channels"):
         controller.reseed(["elevator"])
+
+
+def test_the_elevator_feedforward_enters_by_its_increment_and_restarts_bumpless():
+    cfg = load_phase("takeoff").controller
+    trim = trim_hover(Plant("vbat"))
+    x, u0, S = trim.x13.copy(), trim.delta, np.zeros((12, 4))
+    controller, twin = Controller(cfg, u0), Controller(cfg, u0)
+    trims = iter([0.0, -0.1, -0.15, -0.2])
+
+    def with_trim(reference):
+        def shifted(*args):
+            return dataclasses.replace(reference(*args), elevator_feedforward_rad=next(trims))
+        return shifted
+
+    controller.guidance.reference = with_trim(controller.guidance.reference)
+    e = CHANNELS.index("delta_e")
+    steps = [(controller.step(k * DT, x, S, STILL_AIR), twin.step(k * DT, x, S, STILL_AIR)) for k in range(2)]
+    assert steps[0][0].command[e] == steps[0][1].command[e]  # the first trim is latched, not a step
+    assert steps[1][0].command[e] - steps[1][1].command[e] == pytest.approx(-0.1)  # then its increment
+    for c in (controller, twin):
+        c.reseed(["delta_e"], u=[0.05])
+    out, ref = controller.step(0.02, x, S, STILL_AIR), twin.step(0.02, x, S, STILL_AIR)
+    assert out.command[e] == ref.command[e]  # after a reseed the trim restarts from the next value
+    out, ref = controller.step(0.03, x, S, STILL_AIR), twin.step(0.03, x, S, STILL_AIR)
+    assert out.command[e] - ref.command[e] == pytest.approx(-0.05)

@@ -170,3 +170,19 @@ def test_a_wind_that_does_not_ease_holds_the_landing_only_for_max_wait_s():
     assert widened[700] == pytest.approx(1.5, abs=5e-3) and widened[1999] < 0.5
     assert min(heights(5.0, 0.22)) == pytest.approx(1.5, abs=5e-3)  # a gate the wind still exceeds
     assert heights(5.0, None)[1999] < 0.5  # no gate after the wait: the offset alone
+
+
+def test_the_elevator_trims_the_winds_pitching_moment_on_the_belly():
+    wind_cfg = HoverWind(lean_margin_rad=0.1, drift_scale_m=0.3, max_lean_rad=0.41, elevator_trim_rad_per_mps2=0.043)
+    cfg = TakeoffGuidance(kind="takeoff", target_altitude_m=10.0, climb_rate_mps=1.0, climb_accel_mps2=0.5,
+                          outer=HoverOuterLoop(max_tilt_rad=0.15, wind=wind_cfg))
+    guidance = make_guidance(cfg, G, DT)
+    on_belly = WindEstimate((0.0, 0.0, 0.0), (-4.8, 0.0))  # belly north, pushed south: 4 m/s on the belly
+    ref = guidance.reference(0.0, (0.0, 0.0, -10.0), (0.0, 0.0, 0.0), upright(0.0), 0.0, 0.0, on_belly)
+    assert ref.elevator_feedforward_rad == pytest.approx(-0.043 * 4.8)  # trim_hover_in_wind: -0.209 rad
+    on_span = WindEstimate((0.0, 0.0, 0.0), (0.0, -4.8))  # pushed west: no pitching moment about body y
+    ref = guidance.reference(0.01, (0.0, 0.0, -10.0), (0.0, 0.0, 0.0), upright(0.0), 0.0, 0.0, on_span)
+    assert ref.elevator_feedforward_rad == pytest.approx(0.0, abs=1e-12)
+    plain = hover_guidance("off")  # without the coefficient: no feed-forward
+    ref = plain.reference(0.0, (0.0, 0.0, -10.0), (0.0, 0.0, 0.0), upright(0.0), 0.0, 0.0, on_belly)
+    assert ref.elevator_feedforward_rad == 0.0

@@ -309,7 +309,9 @@ class HoverWind(StrictModel):
     lean_margin_rad / drift_scale_m, kd_pos = sqrt(2 kp_pos). ``weathervane`` turns the heading reference (at most
     weathervane_rate_rps, while |a_w| > weathervane_min_accel_mps2) so that the belly
     (``belly``: the lean goes through the elevator) or the span (``span``: through the rudder)
-    faces the wind; ``off`` keeps outer.heading_rad.
+    faces the wind; ``off`` keeps outer.heading_rad. ``elevator_trim_rad_per_mps2`` feeds the
+    elevator the trim of the wind's pitching moment on the belly, c (a_w . z_b) (z_b the belly
+    in NED), so that the PID's integral need not find it while the gust rises.
     """
 
     feedforward: float = Field(1.0, ge=0, le=1, description="share of the estimated wind acceleration cancelled by lean")
@@ -320,9 +322,12 @@ class HoverWind(StrictModel):
     weathervane_rate_rps: float = Field(0.5, gt=0, description="rad/s, fastest turn of the heading reference")
     weathervane_min_accel_mps2: float = Field(
         0.3, ge=0, description="m/s^2: below this estimated wind acceleration the heading holds")
+    elevator_trim_rad_per_mps2: float = Field(
+        0.0, ge=0, description="rad of elevator per m/s^2 of the estimated wind acceleration along the belly: "
+                               "the trim of the wind's pitching moment, fed forward (0: none)")
     live_fields: ClassVar[frozenset[str]] = frozenset(
         {"feedforward", "lean_margin_rad", "drift_scale_m", "max_lean_rad", "weathervane", "weathervane_rate_rps",
-         "weathervane_min_accel_mps2"})
+         "weathervane_min_accel_mps2", "elevator_trim_rad_per_mps2"})
 
 
 class HoverOuterLoop(StrictModel):

@@ -24,6 +24,7 @@ from .pid import AdaptiveIncrementalPID
 from .wind import make_wind_estimator
 
 THROTTLE = CHANNELS.index("delta_t")
+ELEVATOR = CHANNELS.index("delta_e")
 
 
 @dataclass(slots=True)
@@ -97,6 +98,7 @@ class Controller:
         self.Va_estimate: float | None = None  # m/s, the airspeed the last step flew on
         self.wind = make_wind_estimator(config.wind, config.gravity_mps2, config.dt_s)
         self._motor_cut = False
+        self._elevator_feedforward: float | None = None  # rad, the last step's (None: latch the next)
 
     def update(self, changes: Mapping[str, object]) -> list[str]:
         """Change values by dotted name under the controller section (``channels.delta_e.gains.kp``,
@@ -153,6 +155,8 @@ class Controller:
         from the next error, and with ``u`` (one value per channel named, or the (4,) command
         for all) also their output: see :meth:`AdaptiveIncrementalPID.reseed`. Call it between
         steps, e.g. when a mode change switches the guidance."""
+        if channels is None or "delta_e" in channels:  # bumpless: the feed-forward restarts from the next
+            self._elevator_feedforward = None
         if channels is None:
             self.pid.reseed(None, u)
             return
@@ -218,6 +222,10 @@ class Controller:
         if ref.motor_cut and not self._motor_cut:
             self._motor_cut = True
             events = ("motor_cut",)
+        feedforward = ref.elevator_feedforward_rad
+        if self._elevator_feedforward is not None:  # eq 32's velocity form: the feed-forward's increment
+            self.pid.m[ELEVATOR] += feedforward - self._elevator_feedforward
+        self._elevator_feedforward = feedforward
         command = self.pid.step(errors, self.channel_sensitivity(sensitivity), adapt=not self._motor_cut,
                                 alpha_margin=ref.alpha_margin_rad)
         if self._motor_cut:

@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .attitude import Quat, Vec3, from_euler, multiply, pitch_of, tilt_from_up, wrap_angle, yaw_of
+from .attitude import Quat, Vec3, from_euler, multiply, pitch_of, rotate, tilt_from_up, wrap_angle, yaw_of
 from .config import (BackTransitionGuidance, CruiseGuidance, FrontTransitionGuidance, HoverHoldGuidance,
                      LandingGuidance, ModeGuidance as GuidanceConfig, PitchLoop, RouteGuidance,
                      TECSCruiseGuidance, TakeoffGuidance)
@@ -39,6 +39,7 @@ class Reference:
     h: float  # m, altitude reference
     motor_cut: bool = False  # landing: throttle to its lower limit, adaptation off
     alpha_margin_rad: float = math.inf  # level flight: max_alpha_rad - the vane's alpha (rad; inf: no stall limiter)
+    elevator_feedforward_rad: float = 0.0  # hover in wind: the elevator trim of the wind's pitching moment (rad)
 
 
 def upright(heading_rad: float) -> Quat:
@@ -221,8 +222,12 @@ class HoverGuidance:
             self._steer(steer_heading(self.heading, line, outer.wind.weathervane_min_accel_mps2,
                                       outer.wind.weathervane_rate_rps, self.dt))
         e_ref = hover_attitude(self.gravity, self.upright, demand)
+        elevator = 0.0
+        if outer.wind is not None and outer.wind.elevator_trim_rad_per_mps2 > 0.0:
+            zn, ze, _ = rotate(e, (0.0, 0.0, 1.0))  # the belly in NED
+            elevator = outer.wind.elevator_trim_rad_per_mps2 * (a_w[0] * zn + a_w[1] * ze)
         return Reference((hold_n, hold_e, -h_ref), (0.0, 0.0, -climb), e_ref, abs(climb), h_ref,
-                         self.motor_cut)
+                         self.motor_cut, elevator_feedforward_rad=elevator)
 
 
 class TakeoffHover(HoverGuidance):

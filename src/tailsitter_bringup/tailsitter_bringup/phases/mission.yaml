@@ -33,7 +33,7 @@ controller:
   dt_s: 0.01
   airspeed_filter_s: 0.02   # s, wind-along-path low-pass of the pitot airspeed (cruise.yaml's; docs/control.md)
   sensitivity_clip: 10.0
-  wind:                     # the hover modes' estimator: takeoff.yaml's (the lean it takes to hold position)
+  wind:                     # the hover modes' estimator: the lean it takes to hold position (takeoff.yaml's before its 0.17 s)
     source: hover_force
     filter_s: 0.3
     hover_drag_per_mass_per_m: 0.3
@@ -46,7 +46,7 @@ controller:
       altitude_tolerance_m: 0.5   # m: light turbulence moves the hover by a few tenths
       speed_tolerance_mps: 0.8
       settle_s: 1.0
-      guidance:                 # takeoff.yaml's guidance
+      guidance:                 # takeoff.yaml's guidance before its elevator trim and 23.5 deg limit (docs/control.md)
         kind: takeoff
         target_altitude_m: 10.0
         climb_rate_mps: 1.0

@@ -32,7 +32,7 @@ controller:
   sensitivity_clip: 10.0
   wind:                     # estimated from the lean it takes to hold position (tailsitter_awpid.wind, docs/control.md)
     source: hover_force
-    filter_s: 0.3           # s, the observer's double pole (1 s: lifted off into a gust, seeds 1 and 13 drifted 2.3 and 3.4 m)
+    filter_s: 0.17          # s, the observer's double pole: a gust's lean arrives sooner (0.3: seeds 10 and 97 drifted 1.38, 1.26 m; docs/control.md)
     hover_drag_per_mass_per_m: 0.3   # 1/m: 0.454 N/(m/s)^2 on the belly (Plant.forces_moments) / 1.5 kg
   guidance:
     kind: takeoff
@@ -45,7 +45,8 @@ controller:
       wind:
         lean_margin_rad: 0.1     # rad of feedback lean beyond the wind's lean
         drift_scale_m: 0.3       # m of drift weighing as much as that lean: kp_pos 3.27 /s^2, kd_pos 2.56 /s (LQR)
-        max_lean_rad: 0.384      # 22 deg: the tilt overshoots the reference by up to 3 deg, the criterion caps at 25
+        max_lean_rad: 0.41       # 23.5 deg: with the elevator's wind trim the tilt exceeds the reference by 1.5 deg at most, the criterion caps at 25
+        elevator_trim_rad_per_mps2: 0.043   # rad per m/s^2 of wind push on the belly: trim_hover_in_wind's elevator at 4 m/s (-0.209 rad)
         weathervane: belly       # belly into the wind: least force (0.454 against 0.538 V^2 N span-on) and the elevator leans
         weathervane_rate_rps: 1.0   # rad/s: a wind on the span saturates the rudder (0.84 N m at 0.4 rad) sooner than 0.5 turns away from it
         weathervane_min_accel_mps2: 0.3
