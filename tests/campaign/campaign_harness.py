@@ -1,6 +1,7 @@
 """Helpers of the campaign tests: the smoke campaign, this process's Ray."""
 from __future__ import annotations
 
+import signal
 from pathlib import Path
 
 import psutil
@@ -40,3 +41,10 @@ def stop_processes(procs: list[psutil.Process]) -> list[psutil.Process]:
     for proc in alive:
         proc.kill()
     return psutil.wait_procs(alive, timeout=5)[1]
+
+
+def sigint_default() -> None:
+    """SIGINT at its default in a child (``preexec_fn``), as a shell starts a foreground job: a
+    suite started in the background (``cmd &``, nohup) passes SIGINT ignored to its children,
+    and a Python that starts with SIGINT ignored keeps ignoring it."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)

@@ -17,7 +17,7 @@ import psutil
 import pytest
 import yaml
 
-from campaign_harness import SMOKE, ray_processes
+from campaign_harness import SMOKE, ray_processes, sigint_default
 from tailsitter_bringup.campaign.driver import fly, plan, run_campaign, summarise, write_inputs
 from tailsitter_bringup.campaign.engine import (CHUNKS_PER_CPU, MAX_CHUNK_RUNS, QUEUED_PER_CPU, TASK_NAME, chunk_size,
                                                 fly_rows, run_all)
@@ -166,13 +166,6 @@ def test_a_worker_that_dies_is_an_error_row(ray_cpus, tmp_path):
     assert "error" in verdicts and verdicts.count("error") == 1
 
 
-def _sigint_default() -> None:
-    """SIGINT at its default in the child, as a shell starts a foreground job: a suite started
-    in the background (``cmd &``, nohup) passes SIGINT ignored to its children, and a Python
-    that starts with SIGINT ignored keeps ignoring it."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 def _ctrl_c(proc: subprocess.Popen) -> None:
     os.killpg(proc.pid, signal.SIGINT)  # a terminal's Ctrl-C: the whole process group
 
@@ -193,7 +186,7 @@ def test_cli_interrupt_keeps_the_finished_rows_and_resume_completes_the_same_tab
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "tailsitter_bringup.campaign", str(path), "--workers", "1",
                              "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            start_new_session=True, preexec_fn=_sigint_default)
+                            start_new_session=True, preexec_fn=sigint_default)
     try:
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and proc.poll() is None:
