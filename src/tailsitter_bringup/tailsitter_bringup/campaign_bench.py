@@ -70,8 +70,8 @@ PR_SET_CHILD_SUBREAPER = 36  # linux/prctl.h
 HEAD_START_TIMEOUT_S = 180.0
 STOP_GRACE_S = 3.0
 """How long the head's processes get to exit after SIGTERM before SIGKILL: the raylet, agents and
-workers exit at once; the GCS server and the autoscaler monitor keep running for more than 10 s
-after it, and a head the bench started holds nothing worth an orderly stop."""
+workers exit at once; the GCS server and one of Ray's Python servers kept running for more than
+10 s after it, and a head the bench started holds nothing worth waiting for."""
 
 
 def bench_campaign(duration_s: float) -> dict:
@@ -170,16 +170,20 @@ def ray_head(cpus: int, temp_dir: Path) -> Iterator[Head]:
     they are). Stopped on the way out, also after an error, Ctrl-C or SIGTERM: every process
     it started (this process adopts them: :func:`adopt_orphans`) is terminated, then killed.
     Started in a session of its own, so a terminal's Ctrl-C reaches the bench alone, which then
-    stops the head in order. Nothing else may start processes from this process meanwhile."""
+    stops the head. Nothing else may start processes from this process meanwhile (they would
+    be taken for the head's)."""
     adopt_orphans()
     port = free_port()
     env = {**os.environ, LOOPBACK_ENV: "0", "RAY_preload_python_modules": ",".join(PRELOAD_MODULES)}
     head = Head(f"127.0.0.1:{port}", {proc.pid for proc in psutil.Process().children(recursive=True)})
     try:
-        subprocess.run([str(Path(sys.executable).with_name("ray")), "start", "--head", f"--port={port}",
-                        f"--num-cpus={cpus}", f"--temp-dir={temp_dir}", "--include-dashboard=false",
-                        "--disable-usage-stats"], env=env, check=True, capture_output=True,
-                       timeout=HEAD_START_TIMEOUT_S, start_new_session=True)
+        started = subprocess.run([str(Path(sys.executable).with_name("ray")), "start", "--head", f"--port={port}",
+                                  f"--num-cpus={cpus}", f"--temp-dir={temp_dir}", "--include-dashboard=false",
+                                  "--disable-usage-stats"], env=env, capture_output=True,
+                                 timeout=HEAD_START_TIMEOUT_S, start_new_session=True)
+        if started.returncode != 0:
+            raise RuntimeError(f"ray start --head (session files in {temp_dir}) failed: "
+                               f"{started.stderr.decode(errors='replace')[-2000:]}")
         yield head
     finally:
         left = stop(head.processes())
