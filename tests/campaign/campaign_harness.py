@@ -1,4 +1,4 @@
-"""Helpers of the campaign tests: the smoke campaign, this process's Ray."""
+"""Helpers of the campaign tests: the smoke campaign, this process's Ray, a Ray head's processes, a child's SIGINT."""
 from __future__ import annotations
 
 import signal
