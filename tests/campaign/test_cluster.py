@@ -75,12 +75,20 @@ def test_the_benchmark_stops_every_process_of_its_ray_head_when_interrupted(inte
     process of the head runs: not the ones it had (servers, agents), not any with its session
     folder on its command line."""
     with tempfile.TemporaryDirectory(prefix="bench-head-") as short:  # a socket path has 107 bytes at most
-        head, err, returncode = _interrupted_bench_head(Path(short), interrupt)
-        assert returncode != 0 and b"KeyboardInterrupt" in err, err.decode()[-2000:]
-        assert b"left running" not in err
-        assert not [p.pid for p in head if p.is_running() and p.status() != psutil.STATUS_ZOMBIE]
-        assert not [p.pid for p in psutil.process_iter(["cmdline"])
-                    if any(short in arg for arg in p.info["cmdline"] or [])]
+        head: list[psutil.Process] = []
+        try:
+            head, err, returncode = _interrupted_bench_head(Path(short), interrupt)
+            assert returncode != 0 and b"KeyboardInterrupt" in err, err.decode()[-2000:]
+            assert b"left running" not in err
+            assert not [p.pid for p in head if p.is_running() and p.status() != psutil.STATUS_ZOMBIE]
+            assert not _by_folder(short)
+        finally:  # a failed stop leaves nothing running either
+            stop_processes([p for p in head if p.is_running()] + _by_folder(short))
+
+
+def _by_folder(folder: str) -> list[psutil.Process]:
+    """The processes with ``folder`` (the head's session folder) on their command line."""
+    return [p for p in psutil.process_iter(["cmdline"]) if any(folder in arg for arg in p.info["cmdline"] or [])]
 
 
 def _interrupted_bench_head(temp_dir: Path, interrupt: str) -> tuple[list[psutil.Process], bytes, int]:
