@@ -9,6 +9,7 @@ from pydantic import ValidationError
 from tailsitter_awpid.adaptation import CertaintyEquivalenceLaw
 from tailsitter_awpid.config import CertaintyEquivalenceAdaptation, ErrorEnergy, StallGuard
 from tailsitter_awpid.pid import AdaptiveIncrementalPID
+from tailsitter_bringup.flight.config import load_phase
 
 BOUNDS = (np.array([[-10.0, -10.0, -10.0]]), np.array([[10.0, 10.0, 10.0]]))
 
@@ -188,6 +189,29 @@ def test_the_stall_guard_follows_the_low_passed_margin_not_each_sample():
     for m in margins:
         steps(ce, gains, s=-0.7, e=0.1, alpha_margin=m)
     assert gains[0, 0] < -1.5
+
+
+def cruise_guard() -> StallGuard:
+    """The stall guard the cruise elevator ships with (phases/cruise.yaml)."""
+    return load_phase("cruise").controller.channels.delta_e.adaptation.error_energy.stall_guard
+
+
+def test_the_cruise_guard_holds_a_heavy_wing_through_a_gust_and_raises_a_nominal_one():
+    """The shipped guard against the heavy cruise (mass x1.25: mean margin 0.042 rad) through a
+    1.5 s gust that lifts the margin to 0.10 rad: a 1 s low-pass (0.01) would pass 0.07 (0.087)
+    and let error energy in; the shipped 3 s one (0.065) holds. The nominal wing (0.096) is raised
+    once the warm-up is over."""
+    guard = cruise_guard()
+    steady, after_warmup = 0.042, guard.warmup_samples + 200
+    heavy = np.full(after_warmup + 600, steady)
+    heavy[after_warmup:after_warmup + 150] = 0.10  # 1.5 s at 100 Hz
+    ce, gains = energy_law(stall_guard=guard), np.array([[-1.0, -0.01, 0.0]])
+    for m in heavy:
+        steps(ce, gains, s=-0.7, e=0.1, alpha_margin=m)
+    assert gains.tolist() == [[-1.0, -0.01, 0.0]]
+    nominal = steps(energy_law(stall_guard=guard), np.array([[-1.0, -0.01, 0.0]]), s=-0.7, e=0.1,
+                    n=guard.warmup_samples + 200, alpha_margin=0.096)
+    assert nominal[0, 0] < -1.5
 
 
 def test_without_a_stall_limiter_the_guard_never_holds():

@@ -75,9 +75,10 @@ controller:
       gains: {kp: -5.0, ki: -0.05, kd: 0.0}
       adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.62, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002,
                    error_energy: {rates: {kp: 0.1, ki: 0.001, kd: 0.0}, error_scale: 0.05, dead_zone: 0.01, leakage: 0.002,
-                                  stall_guard: {margin_rad: 0.07, smoothing: 0.01, warmup_samples: 300}}}
-      # the design gains' error energy holds while the wing's mean alpha (1 s low-pass) is within 0.07 rad
-      # of the stall limiter, and for the first 3 s: there the pitch error is the vane's alpha (docs/control.md)
+                                  stall_guard: {margin_rad: 0.07, smoothing: 0.00333, warmup_samples: 500}}}
+      # the design gains' error energy holds while the wing's mean alpha (3 s low-pass: a 1 s one lets the heavy
+      # wing's gusts through) is within 0.07 rad of the stall limiter, and for the first 5 s: there the pitch
+      # error is the vane's alpha (docs/control.md, the stall guard)
       gain_min: {kp: -7.5, ki: -0.075, kd: -0.05}
       gain_max: {kp: -2.5, ki: -0.025, kd: 0.0}
       limits: [-0.4, 0.4]
