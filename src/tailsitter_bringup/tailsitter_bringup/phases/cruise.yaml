@@ -88,7 +88,9 @@ controller:
     delta_t:               # u3: TECS's total energy E (m) plus the airspeed (the fastest speed actuator)
       error: {E: 0.4, Va: 0.7}   # = Va 0.99 + h 0.4 (E = h_err + 0.73 Va_err); E alone (1.36): Va RMS 0.25-0.27 on every seed
       gains: {kp: 2.0, ki: 0.02, kd: 0.0}
-      adaptation: {law: none}   # the airspeed is bound by the throttle's authority, not by its gain
+      adaptation: {law: lyapunov, rates: {kp: 0.02, ki: 0.0002, kd: 0.0}, error_scale: 0.2, dead_zone: 0.05, leakage: 0.002}
+      # error energy (rates 1 % of kp and ki per sample; error in m of energy and m/s): larger energy errors
+      # (a heavier vehicle, a weaker elevator) raise the throttle's gains; held while it sits on 0 or 1
       gain_min: {kp: 1.0, ki: 0.01, kd: 0.0}
       gain_max: {kp: 3.0, ki: 0.03, kd: 0.05}
       limits: [0.0, 1.0]
