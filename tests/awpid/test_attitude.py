@@ -153,7 +153,7 @@ def test_hover_heading_turns_the_belly_toward_the_demand_line_at_a_bounded_rate(
     dt = 0.01
 
     def steer(heading, line, dt):
-        return steer_heading(heading, line, 0.5, 1.0, dt)  # threshold 0.5 m/s^2, 1 rad/s
+        return steer_heading(heading, line, math.hypot(*line), 0.5, 1.0, dt)  # threshold 0.5 m/s^2, 1 rad/s
 
     # demand toward the east, belly north: turn +dt * rate toward +90 deg
     assert steer(0.0, (0.0, 2.0), dt) == pytest.approx(0.01)

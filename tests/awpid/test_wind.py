@@ -186,3 +186,33 @@ def test_the_elevator_trims_the_winds_pitching_moment_on_the_belly():
     plain = hover_guidance("off")  # without the coefficient: no feed-forward
     ref = plain.reference(0.0, (0.0, 0.0, -10.0), (0.0, 0.0, 0.0), upright(0.0), 0.0, 0.0, on_belly)
     assert ref.elevator_feedforward_rad == 0.0
+
+
+def test_the_compiled_hover_kernels_equal_their_python_bit_for_bit():
+    """The hover attitude kernel and the observer's step, compiled and as Python (``py_func``
+    on the same records), on random inputs: numba's math and CPython's round alike here (no
+    math.hypot and no ** inside, docs/decisions/2026-12-17-hover-step-cost.md)."""
+    from tailsitter_awpid.guidance import HOVER_PARAMETERS, HOVER_STATE, _hover_attitude
+    from tailsitter_awpid.wind import HOVER_OBSERVER, _hover_observer_step
+
+    rng = np.random.default_rng(0)
+    for k in range(2000):
+        e = tuple(float(x) for x in np.array(from_euler(*rng.normal(0.0, 1.0, 3))))
+        demand, line, push = rng.normal(0.0, 2.0, 2), rng.normal(0.0, 1.0, 2), rng.normal(0.0, 2.0, 2)
+        args = (*map(float, demand), *map(float, line), math.hypot(*line), *map(float, push), e)
+        heading = float(rng.normal())
+        observed = (11.8, 34.6, 9.81, 0.01, *map(float, rng.normal(0.0, 1.0, 6)))  # gains, g, dt, v_hat, f, a_w
+        v_ned = tuple(float(x) for x in rng.normal(0.0, 2.0, 3))
+        attitudes, steps = [], []
+        for compiled in (True, False):
+            parameters, state = np.zeros(1, HOVER_PARAMETERS).view(np.recarray), np.zeros(1, HOVER_STATE).view(np.recarray)
+            parameters[0] = (9.81, 0.01, 0.3, 1.0 if k % 4 else 0.0, 0.043 if k % 3 else 0.0)  # some steer, trim off
+            state[0] = (heading, *upright(0.0))
+            kernel = _hover_attitude if compiled else _hover_attitude.py_func
+            attitudes.append((kernel(parameters, state, *args), tuple(state[0])))
+            observer = np.zeros(1, HOVER_OBSERVER).view(np.recarray)
+            observer[0] = observed
+            kernel = _hover_observer_step if compiled else _hover_observer_step.py_func
+            steps.append((kernel(observer, *v_ned, e), tuple(observer[0])))
+        assert attitudes[0] == attitudes[1]
+        assert steps[0] == steps[1]

@@ -7,7 +7,7 @@ product) and ``from_euler`` (ZYX Euler angles to quaternion) are tailsitter_sim.
 tuple functions, so each formula has one place; the rotations here and the array rotation
 matrix of tailsitter_sim.frames are checked against each other in tests/awpid. The functions
 marked ``register_jitable`` are also called from compiled code (the metrics' attitude errors,
-the level-flight guidance's loops) with the same numbers.
+the level-flight and hover guidance's loops) with the same numbers.
 """
 from __future__ import annotations
 
@@ -23,6 +23,7 @@ Quat = tuple[float, float, float, float]
 Vec3 = tuple[float, float, float]
 
 
+@register_jitable
 def rotate(e: Quat, v: Vec3) -> Vec3:
     """v_ned of a body vector v: v + 2 e0 (ev x v) + 2 ev x (ev x v), ev = (e1, e2, e3)."""
     e0, x, y, z = e
@@ -74,6 +75,7 @@ def _attitude_errors(e, e_ref):
     return out
 
 
+@register_jitable
 def tilt_from_up(b: Vec3) -> Quat:
     """Shortest rotation (NED) taking the up vector (0, 0, -1) onto the unit vector ``b``.
 

@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba.extending import register_jitable
 from tailsitter_sim.jit import exact_jit
 
 from .attitude import Quat, Vec3, from_euler, multiply, pitch_of, rotate, tilt_from_up, wrap_angle, yaw_of
@@ -44,6 +45,7 @@ class Reference:
     elevator_feedforward_rad: float = 0.0  # hover in wind: the elevator trim of the wind's pitching moment (rad)
 
 
+@register_jitable
 def upright(heading_rad: float) -> Quat:
     """Hover attitude: body x up (theta = 90 deg), belly (body z) facing ``heading_rad``."""
     return from_euler(0.0, math.pi / 2, heading_rad)
@@ -65,6 +67,7 @@ def hover_demand(gains: tuple[float, float], gravity: float, p_err_ne: tuple[flo
     return an, ae
 
 
+@register_jitable
 def hover_attitude(gravity: float, e_upright: Quat, demand_ne: tuple[float, float]) -> Quat:
     """Hover attitude of the demanded horizontal acceleration (NED north, east; m/s^2,
     :func:`hover_demand`): the thrust (body x) axis along (a - g), g = (0, 0, +g) NED, by the
@@ -74,12 +77,14 @@ def hover_attitude(gravity: float, e_upright: Quat, demand_ne: tuple[float, floa
     return multiply(tilt_from_up((an / n, ae / n, -gravity / n)), e_upright)
 
 
-def steer_heading(heading: float, line_ne: tuple[float, float], min_norm: float, rate_rps: float,
+@register_jitable
+def steer_heading(heading: float, line_ne: tuple[float, float], line_norm: float, min_norm: float, rate_rps: float,
                   dt: float) -> float:
     """Next hover heading reference (rad): the belly toward the line of the vector ``line_ne``
     (either direction along it, whichever is nearer), by at most ``rate_rps * dt``; held while
-    the vector's norm is below ``min_norm``."""
-    if math.hypot(*line_ne) < min_norm:
+    the vector's norm ``line_norm`` (the caller's ``math.hypot(*line_ne)``: numba's hypot differs
+    from CPython's in the last bit) is below ``min_norm``."""
+    if line_norm < min_norm:
         return heading
     turn = wrap_angle(math.atan2(line_ne[1], line_ne[0]) - heading)
     if abs(turn) > math.pi / 2:  # the belly may face either way along the line
@@ -100,6 +105,35 @@ def smoothstep(x: float) -> float:
     """3 x^2 - 2 x^3 on [0, 1] (0 before, 1 after): a ramp with zero slope at both ends."""
     x = min(1.0, max(0.0, x))
     return x * x * (3.0 - 2.0 * x)
+
+
+HOVER_PARAMETERS = np.dtype([(name, np.float64) for name in ("gravity", "dt", "steer_min_norm", "steer_rate_rps",
+                                                                 "elevator_trim_rad_per_mps2")])
+"""The hover attitude kernel's copy of the config (one record, written by ``reconfigure``):
+gravity (m/s^2), dt (s), the heading steering's norm threshold (m/s^2) and rate (rad/s; 0: the
+heading is not steered), the wind's elevator trim (rad per m/s^2; 0: none)."""
+HOVER_STATE = np.dtype([("heading", np.float64)] + [(f"upright{i}", np.float64) for i in range(4)])
+"""The kernel's state (one record): the heading reference (rad) and its :func:`upright` attitude."""
+
+
+@exact_jit
+def _hover_attitude(parameters, state, demand_n, demand_e, line_n, line_e, line_norm, a_n, a_e, e):
+    """(e_ref, elevator trim in rad) of the hover: the heading steered along the line
+    (line_n, line_e) of norm ``line_norm`` (:func:`steer_heading`), the attitude of the demand
+    (demand_n, demand_e) about that heading (:func:`hover_attitude`), and the trim of the wind's
+    push (a_n, a_e) on the belly, elevator_trim * (a_w . z_body) (m/s^2, NED; ``e`` the attitude)."""
+    p, s = parameters[0], state[0]
+    if p.steer_rate_rps > 0.0:
+        heading = steer_heading(s.heading, (line_n, line_e), line_norm, p.steer_min_norm, p.steer_rate_rps, p.dt)
+        if heading != s.heading:  # the upright attitude only when the heading moves (six trig calls)
+            s.heading = heading
+            s.upright0, s.upright1, s.upright2, s.upright3 = upright(heading)
+    e_ref = hover_attitude(p.gravity, (s.upright0, s.upright1, s.upright2, s.upright3), (demand_n, demand_e))
+    elevator = 0.0
+    if p.elevator_trim_rad_per_mps2 > 0.0:
+        zn, ze, _ = rotate(e, (0.0, 0.0, 1.0))  # the belly in NED
+        elevator = p.elevator_trim_rad_per_mps2 * (a_n * zn + a_e * ze)
+    return e_ref, elevator
 
 
 class VerticalProfile:
@@ -127,19 +161,47 @@ class HoverGuidance:
     """Hover (body x up): vertical profile + position hold, the part take-off and landing share.
 
     A subclass gives the climb-rate command of its kind (:meth:`_climb_command`) and may add a
-    touchdown (:meth:`_touch_ground`, :meth:`_lean_limit`)."""
+    touchdown (:meth:`_touch_ground`, :meth:`_lean_limit`). The heading steering, the attitude of
+    the demand and the elevator's wind trim are compiled (:func:`_hover_attitude`, IEEE-exact:
+    the numbers of the same formulas in CPython) on a record of the config (HOVER_PARAMETERS)
+    that :meth:`reconfigure` writes; every math.hypot stays in Python (numba's differs in the
+    last bit), and so do the vertical profile and the subclasses' rules."""
 
     def __init__(self, cfg: TakeoffGuidance | LandingGuidance | HoverHoldGuidance, gravity: float, dt: float) -> None:
         self.cfg = cfg
         self.gravity = gravity
         self.dt = dt
         self.hold_ne: tuple[float, float] | None = getattr(cfg, "hold_position", None)  # None: latched
-        self.heading = cfg.outer.heading_rad  # rad, where the belly faces (steered if heading_rate_rps > 0)
-        self.upright = upright(self.heading)
         self.profile: VerticalProfile | None = None
         self.h0: float | None = None  # m, the altitude at the first call
         self.motor_cut = False
-        self.position_gains = cfg.outer.position_gains(gravity)  # (kp_pos, kd_pos)
+        self.parameters = np.zeros(1, HOVER_PARAMETERS)
+        self.state = np.zeros(1, HOVER_STATE)
+        self.state[0]["heading"] = np.nan  # none yet: _steer takes outer.heading_rad
+        self._steer(cfg.outer.heading_rad)
+        self._write(cfg)
+
+    @property
+    def heading(self) -> float:
+        """rad, where the belly faces (steered with heading_rate_rps > 0 or the weathervane)."""
+        return float(self.state[0]["heading"])
+
+    def _write(self, cfg: TakeoffGuidance | LandingGuidance | HoverHoldGuidance) -> None:
+        """Take ``cfg``'s values: the position gains, the steering line and the kernel's record."""
+        outer, p = cfg.outer, self.parameters[0]
+        self.position_gains = outer.position_gains(self.gravity)  # (kp_pos, kd_pos)
+        wind = outer.wind
+        # the line the heading steers along: the demand, the wind's push (belly) or across it (span)
+        if outer.heading_rate_rps > 0.0:
+            self.steer_line, p["steer_min_norm"], p["steer_rate_rps"] = "demand", outer.heading_steer_accel_mps2, \
+                outer.heading_rate_rps
+        elif wind is not None and wind.weathervane != "off":
+            self.steer_line, p["steer_min_norm"], p["steer_rate_rps"] = wind.weathervane, \
+                wind.weathervane_min_accel_mps2, wind.weathervane_rate_rps
+        else:
+            self.steer_line, p["steer_min_norm"], p["steer_rate_rps"] = None, 0.0, 0.0
+        p["elevator_trim_rad_per_mps2"] = 0.0 if wind is None else wind.elevator_trim_rad_per_mps2
+        p["gravity"], p["dt"] = self.gravity, self.dt
 
     def reconfigure(self, cfg: TakeoffGuidance | LandingGuidance) -> None:
         """New values between two steps: a new ``outer.heading_rad`` becomes the heading
@@ -149,14 +211,15 @@ class HoverGuidance:
         if self.profile is not None:
             self.profile.accel = cfg.climb_accel_mps2
         self.cfg = cfg
-        self.position_gains = cfg.outer.position_gains(self.gravity)
+        self._write(cfg)
 
     def _steer(self, heading: float) -> None:
         """Take the heading reference ``heading`` (rad) and its upright attitude (recomputed
         only when the heading moves: six trigonometric calls a step otherwise)."""
-        if heading != self.heading:
-            self.heading = heading
-            self.upright = upright(heading)
+        s = self.state[0]
+        if heading != s["heading"]:
+            s["heading"] = heading
+            s["upright0"], s["upright1"], s["upright2"], s["upright3"] = upright(heading)
 
     def _climb_command(self, h_ref: float) -> float:
         """Climb-rate command (m/s, up positive) at the reference altitude ``h_ref`` (m)."""
@@ -215,19 +278,11 @@ class HoverGuidance:
         feedforward = (-share * a_w[0], -share * a_w[1])
         tilt = self._lean_limit(h, self._wind_lean_limit(wind_lean), wind_lean)
         demand = hover_demand(self.position_gains, self.gravity, p_err, v_err, tilt, feedforward)
-        if outer.heading_rate_rps > 0.0:
-            self._steer(steer_heading(self.heading, demand, outer.heading_steer_accel_mps2,
-                                      outer.heading_rate_rps, self.dt))
-        elif outer.wind is not None and outer.wind.weathervane != "off":
-            # the belly along the wind's acceleration, or (span) across it
-            line = a_w if outer.wind.weathervane == "belly" else (-a_w[1], a_w[0])
-            self._steer(steer_heading(self.heading, line, outer.wind.weathervane_min_accel_mps2,
-                                      outer.wind.weathervane_rate_rps, self.dt))
-        e_ref = hover_attitude(self.gravity, self.upright, demand)
-        elevator = 0.0
-        if outer.wind is not None and outer.wind.elevator_trim_rad_per_mps2 > 0.0:
-            zn, ze, _ = rotate(e, (0.0, 0.0, 1.0))  # the belly in NED
-            elevator = outer.wind.elevator_trim_rad_per_mps2 * (a_w[0] * zn + a_w[1] * ze)
+        steer_line = self.steer_line
+        line = demand if steer_line == "demand" else (-a_w[1], a_w[0]) if steer_line == "span" else a_w
+        # math.hypot in Python: numba's differs from CPython's in the last bit
+        e_ref, elevator = _hover_attitude(self.parameters, self.state, demand[0], demand[1], line[0], line[1],
+                                          math.hypot(*line), a_w[0], a_w[1], e)
         return Reference((hold_n, hold_e, -h_ref), (0.0, 0.0, -climb), e_ref, abs(climb), h_ref,
                          self.motor_cut, elevator_feedforward_rad=elevator)
 

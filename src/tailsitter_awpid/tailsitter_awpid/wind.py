@@ -35,6 +35,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+from tailsitter_sim.jit import exact_jit
+
 from .attitude import Quat, Vec3, rotate
 from .config import WindEstimator as WindEstimatorConfig
 
@@ -71,36 +74,56 @@ class AirDataWind:
         return WindEstimate(self.wind, (0.0, 0.0))
 
 
+HOVER_OBSERVER = np.dtype([(name, np.float64) for name in ("l1", "l2", "gravity", "dt", "v_hat_n", "v_hat_e",
+                                                               "v_hat_d", "thrust", "accel_n", "accel_e")])
+"""The hover observer's gains 2 w0 and w0^2, gravity (m/s^2), dt (s), and its state (one record):
+v_hat (m/s, NED), the specific thrust f_hat (m/s^2) and a_w_hat (m/s^2, north, east)."""
+
+
+@exact_jit
+def _hover_observer_step(o, vn, ve, vd, e):
+    """One Euler step of the hover observer (module docstring) on the record ``o`` from the
+    measured NED velocity (m/s) and attitude ``e`` (body -> NED); returns a_w_hat (north, east)."""
+    s = o[0]
+    bn, be, bd = rotate(e, (1.0, 0.0, 0.0))
+    bd = min(bd, -0.5)  # body x down component, kept below -0.5 (beyond 60 deg of tilt the model is void)
+    hn, he, hd, an, ae, f = s.v_hat_n, s.v_hat_e, s.v_hat_d, s.accel_n, s.accel_e, s.thrust
+    i_n, i_e, i_d = vn - hn, ve - he, vd - hd  # innovations
+    dt, l1, l2 = s.dt, s.l1, s.l2
+    s.v_hat_n = hn + dt * (f * bn + an + l1 * i_n)
+    s.v_hat_e = he + dt * (f * be + ae + l1 * i_e)
+    s.v_hat_d = hd + dt * (s.gravity + f * bd + l1 * i_d)
+    s.accel_n, s.accel_e = an + dt * l2 * i_n, ae + dt * l2 * i_e
+    s.thrust = f + dt * l2 * i_d / bd  # sinking faster than predicted: less thrust
+    return s.accel_n, s.accel_e
+
+
 class HoverForceWind:
     """Disturbance observer on the hover dynamics (module docstring): the specific thrust f
-    along body x from the vertical axis, the aerodynamic acceleration a_w from the horizontal ones."""
+    along body x from the vertical axis, the aerodynamic acceleration a_w from the horizontal ones.
+    Its step is compiled (:func:`_hover_observer_step`, on the record HOVER_OBSERVER); the wind
+    speed from |a_w| stays in Python (math.hypot: numba's differs from CPython's in the last bit)."""
 
     def __init__(self, cfg: WindEstimatorConfig, gravity: float, dt: float) -> None:
         w0 = 1.0 / cfg.filter_s
-        self.l1, self.l2 = 2.0 * w0, w0 * w0
         self.k = cfg.hover_drag_per_mass_per_m
-        self.gravity, self.dt = gravity, dt
-        self.v_hat: Vec3 | None = None
-        self.thrust = gravity  # m/s^2, specific thrust along body x
-        self.accel = (0.0, 0.0)
+        self.gravity = gravity
+        self.observer = np.zeros(1, HOVER_OBSERVER)
+        o = self.observer[0]
+        o["l1"], o["l2"], o["gravity"], o["dt"] = 2.0 * w0, w0 * w0, gravity, dt
+        o["thrust"] = gravity  # m/s^2, specific thrust along body x
+        self.started = False  # v_hat and f_hat latched from the first measurement
 
     def update(self, v_ned: Vec3, e: Quat, air_data: tuple[float, float, float]) -> WindEstimate:
         """Measured NED velocity (m/s) and attitude (body -> NED); the air data is not used."""
-        bn, be, bd = rotate(e, (1.0, 0.0, 0.0))
-        bd = min(bd, -0.5)  # body x down component, kept below -0.5 (beyond 60 deg of tilt the model is void)
-        if self.v_hat is None:
-            self.v_hat = tuple(v_ned)
-            self.thrust = self.gravity / -bd
-        (hn, he, hd), (an, ae), f = self.v_hat, self.accel, self.thrust
-        i_n, i_e, i_d = v_ned[0] - hn, v_ned[1] - he, v_ned[2] - hd  # innovations
-        dt, l1, l2 = self.dt, self.l1, self.l2
-        self.v_hat = (hn + dt * (f * bn + an + l1 * i_n), he + dt * (f * be + ae + l1 * i_e),
-                      hd + dt * (self.gravity + f * bd + l1 * i_d))
-        an, ae = an + dt * l2 * i_n, ae + dt * l2 * i_e
-        self.accel = (an, ae)
-        self.thrust = f + dt * l2 * i_d / bd  # sinking faster than predicted: less thrust
+        if not self.started:
+            self.started = True
+            o = self.observer[0]
+            o["v_hat_n"], o["v_hat_e"], o["v_hat_d"] = v_ned
+            o["thrust"] = self.gravity / -min(rotate(e, (1.0, 0.0, 0.0))[2], -0.5)
+        an, ae = _hover_observer_step(self.observer, v_ned[0], v_ned[1], v_ned[2], e)
         a = math.hypot(an, ae)
-        speed = math.sqrt(a / self.k)
+        speed = math.sqrt(a / self.k)  # |a_w| = k |w|^2
         scale = speed / a if a > 0.0 else 0.0
         return WindEstimate((an * scale, ae * scale, 0.0), (an, ae))
 
