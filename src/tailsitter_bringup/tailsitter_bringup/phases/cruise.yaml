@@ -79,7 +79,9 @@ controller:
       # the design gains' error energy holds while the wing's mean alpha (3 s low-pass: a 1 s one lets the heavy
       # wing's gusts through) is within 0.07 rad of the stall limiter, and for the first 5 s: there the pitch
       # error is the vane's alpha (docs/control.md, the stall guard)
-      gain_min: {kp: -7.5, ki: -0.075, kd: -0.05}
+      gain_min: {kp: -7.5, ki: -0.125, kd: -0.05}
+      # ki may reach 2.5 times the tuned (b_0 / b_hat 2 on half an elevator, and the error energy on top),
+      # kp 1.5 times only: a stiffer kp follows the vane's noise (docs/control.md, certainty equivalence)
       gain_max: {kp: -2.5, ki: -0.025, kd: 0.0}
       limits: [-0.4, 0.4]
       sensitivity_output: q
