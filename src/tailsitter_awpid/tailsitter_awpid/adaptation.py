@@ -55,6 +55,7 @@ class CompiledLaw:
     so a deep copy of the bank keeps the law's rows in the copy's arrays)."""
 
     KIND = NO_KERNEL
+    KERNEL = None  # the law's kernel (the common signature), None with KIND NO_KERNEL
     PARAMETERS = STATE = 0  # columns
 
     def _own(self, channels: Sequence[int]) -> None:
@@ -78,6 +79,12 @@ class CompiledLaw:
         parameters[rows, :self.PARAMETERS] = self.parameters
         state[rows, :self.STATE] = self.state
         self._arrays, self._rows = (parameters, state), rows
+
+    def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated, alpha_margin=np.inf) -> None:
+        """One step of this law alone (the bank steps it in its one compiled call instead)."""
+        if self.KERNEL is not None:
+            type(self).KERNEL(self.channels, self.parameters, self.state, gains, gain_min, gain_max, e, e1, e2, s,
+                              unsaturated, float(alpha_margin))
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
@@ -109,6 +116,7 @@ class MitRule(CompiledLaw):
     """
 
     KIND, PARAMETERS = MIT, 4  # [mu_kp, mu_ki, mu_kd, sensitivity_clip] per law channel; no state
+    KERNEL = _mit_update
 
     def __init__(self, channels: Sequence[int], learning_rates, sensitivity_clip: float = np.inf) -> None:
         self._own(channels)
@@ -125,10 +133,6 @@ class MitRule(CompiledLaw):
 
     def reconfigure(self, configs: Sequence[MitAdaptation], sensitivity_clip: float) -> None:
         self._set([c.learning_rates.as_tuple() for c in configs], sensitivity_clip)
-
-    def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated, alpha_margin=np.inf) -> None:
-        _mit_update(self.channels, self.parameters, self.state, gains, gain_min, gain_max, e, e1, e2, s,
-                    unsaturated, float(alpha_margin))
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
@@ -235,6 +239,7 @@ class LyapunovLaw(CompiledLaw):
     """
 
     KIND, PARAMETERS, STATE = LYAPUNOV, ERROR_ENERGY_COLUMNS, 8
+    KERNEL = _lyapunov_update
 
     def __init__(self, channels: Sequence[int], rates, error_scale, dead_zone, leakage, stall_guard=None) -> None:
         # parameters: the ERROR_ENERGY_COLUMNS; state: [anchor g_0 (3), the gains this law left
@@ -251,10 +256,6 @@ class LyapunovLaw(CompiledLaw):
 
     def reconfigure(self, configs: Sequence[LyapunovAdaptation], sensitivity_clip: float) -> None:
         _set_error_energy_columns(self.parameters, *_error_energy_parameters(configs))
-
-    def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated, alpha_margin=np.inf) -> None:
-        _lyapunov_update(self.channels, self.parameters, self.state, gains, gain_min, gain_max, e, e1, e2, s,
-                         unsaturated, float(alpha_margin))
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
@@ -324,6 +325,7 @@ class CertaintyEquivalenceLaw(CompiledLaw):
     FIELDS = ("nominal_sensitivity", "smoothing", "dead_zone", "warmup_samples", "ratio_min", "ratio_max", "rate")
     """The config fields, in the constructor's order and as the first columns of ``parameters``."""
     KIND, PARAMETERS, STATE = CERTAINTY_EQUIVALENCE, len(FIELDS) + ERROR_ENERGY_COLUMNS, 14
+    KERNEL = _certainty_equivalence_update
 
     def __init__(self, channels: Sequence[int], nominal_sensitivity, smoothing, dead_zone, warmup_samples,
                  ratio_min, ratio_max, rate) -> None:
@@ -359,19 +361,13 @@ class CertaintyEquivalenceLaw(CompiledLaw):
         self._set(self._parameters(configs))
         self._set_error_energy([c.error_energy for c in configs])
 
-    def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated, alpha_margin=np.inf) -> None:
-        _certainty_equivalence_update(self.channels, self.parameters, self.state, gains, gain_min, gain_max, e, e1,
-                                      e2, s, unsaturated, float(alpha_margin))
 
-
-class FrozenGains:
+class FrozenGains(CompiledLaw):
     """No adaptation: the gains stay where they were set (the numbers of MitRule with every
-    learning rate 0)."""
-
-    KIND = NO_KERNEL
+    learning rate 0). KIND NO_KERNEL: the bank does not step it at all."""
 
     def __init__(self, channels: Sequence[int]) -> None:
-        self.channels = np.array(channels, dtype=np.int64)
+        self._own(channels)
 
     @classmethod
     def from_config(cls, channels: Sequence[int], configs: Sequence[FrozenAdaptation],
@@ -379,9 +375,6 @@ class FrozenGains:
         return cls(channels)
 
     def reconfigure(self, configs: Sequence[FrozenAdaptation], sensitivity_clip: float) -> None:
-        pass
-
-    def update(self, gains, gain_min, gain_max, e, e1, e2, s, unsaturated, alpha_margin=np.inf) -> None:
         pass
 
 

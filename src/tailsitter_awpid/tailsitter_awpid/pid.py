@@ -86,9 +86,9 @@ class AdaptiveIncrementalPID:
         named = [int(j) for law in self.laws for j in law.channels]
         if len(named) != len(set(named)) or not all(0 <= j < len(self.u) for j in named):
             raise ValueError(f"laws: each channel 0..{len(self.u) - 1} may have one law, got channels {named}")
-        # a law with a KIND is stepped in the one compiled call (KIND NO_KERNEL: nothing to
-        # step, FrozenGains), any other through its update
-        self._python_laws = [law for law in self.laws if not hasattr(law, "KIND")]
+        # a CompiledLaw is stepped in the one compiled call (KIND NO_KERNEL: nothing to step,
+        # FrozenGains), any other law through its update
+        self._python_laws = [law for law in self.laws if not isinstance(law, CompiledLaw)]
         self.e1 = np.zeros_like(self.u)  # e(k-1)
         self.e2 = np.zeros_like(self.u)  # e(k-2)
         laws = self._adopt([law for law in self.laws if isinstance(law, CompiledLaw) and law.KIND != NO_KERNEL])
