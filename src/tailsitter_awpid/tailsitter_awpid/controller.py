@@ -164,15 +164,13 @@ class Controller:
         from the next error, and with ``u`` (one value per channel named, or the (4,) command
         for all) also their output: see :meth:`AdaptiveIncrementalPID.reseed`. Call it between
         steps, e.g. when a mode change switches the guidance."""
-        if channels is None or "delta_e" in channels:  # bumpless: the feed-forward restarts from the next
+        if channels is not None:
+            unknown = [name for name in channels if name not in CHANNELS]
+            if unknown or isinstance(channels, str):
+                raise ValueError(f"channels: a list of names among {CHANNELS}, got {channels!r}")
+        if channels is None or CHANNELS[ELEVATOR] in channels:  # bumpless: the feed-forward restarts from the next
             self._elevator_feedforward = None
-        if channels is None:
-            self.pid.reseed(None, u)
-            return
-        unknown = [name for name in channels if name not in CHANNELS]
-        if unknown or isinstance(channels, str):
-            raise ValueError(f"channels: a list of names among {CHANNELS}, got {channels!r}")
-        self.pid.reseed([CHANNELS.index(name) for name in channels], u)
+        self.pid.reseed(None if channels is None else [CHANNELS.index(name) for name in channels], u)
 
     def channel_sensitivity(self, sensitivity: np.ndarray) -> np.ndarray:
         """(4,) s_j = sign_j * d(y_hat[row_j])/d(u_j); the channel's adaptation law screens it."""
@@ -209,8 +207,8 @@ class Controller:
         if self.air_data is None:
             Va = self.airspeed.update(Va_measured, math.sqrt(u * u + v * v + w * w))
         else:  # the command that acted since the last step: this controller's last output
-            u_acted = self.pid.u
-            Va = self.air_data.update(air, specific_force, e, (p, q, r), float(u_acted[1]), float(u_acted[2]))
+            Va = self.air_data.update(air, specific_force, e, (p, q, r), float(self.pid.u[ELEVATOR]),
+                                      float(self.pid.u[THROTTLE]))
         self.Va_estimate = Va
         p_ned = (pn, pe, pd)
         v_ned = rotate(e, (u, v, w))
