@@ -72,16 +72,20 @@ def test_the_workers_import_the_flight_code_before_their_first_task(ray_cpus):
     every worker it reaches."""
     import ray
 
-    def imported(module: str) -> tuple[int, bool]:  # nested: cloudpickle sends it by value
+    def imported(module: str) -> tuple[int, tuple[bool, bool]]:  # nested: cloudpickle sends it by value
         import os
         import sys
         import time
 
         time.sleep(0.2)  # hold the worker, so that the probes spread over the CPUs
-        return os.getpid(), module in sys.modules
+        stepping = sys.modules.get("tailsitter_sim.stepping")  # numba compiles at the first call only
+        return os.getpid(), (module in sys.modules, stepping is not None and not stepping.advance.signatures)
 
     found = dict(ray.get([ray.remote(imported).remote(fly_rows.__module__) for _ in range(2 * ray_cpus)]))
-    assert found and all(found.values()), found
+    assert found and all(imported for imported, _ in found.values()), found
+    # a worker that has flown has the engine imported whatever the preload does: the check holds
+    # only before any flight
+    assert all(unflown for _, unflown in found.values()), f"a worker had flown before the probe: {found}"
 
 
 def test_smoke_campaign_rows_and_outputs(smoke_rows):
