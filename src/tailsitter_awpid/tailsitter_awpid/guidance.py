@@ -117,6 +117,16 @@ HOVER_STATE = np.dtype([("heading", np.float64)] + [(f"upright{i}", np.float64) 
 
 
 @exact_jit
+def _take_heading(state, heading):
+    """Take the heading reference ``heading`` (rad) into the HOVER_STATE record and its upright
+    attitude, recomputed only when the heading moves (six trigonometric calls a step otherwise)."""
+    s = state[0]
+    if heading != s.heading:
+        s.heading = heading
+        s.upright0, s.upright1, s.upright2, s.upright3 = upright(heading)
+
+
+@exact_jit
 def _hover_attitude(parameters, state, demand_n, demand_e, line_n, line_e, line_norm, a_n, a_e, e):
     """(e_ref, elevator trim in rad) of the hover: the heading steered along the line
     (line_n, line_e) of norm ``line_norm`` (:func:`steer_heading`), the attitude of the demand
@@ -124,10 +134,8 @@ def _hover_attitude(parameters, state, demand_n, demand_e, line_n, line_e, line_
     push (a_n, a_e) on the belly, elevator_trim * (a_w . z_body) (m/s^2, NED; ``e`` the attitude)."""
     p, s = parameters[0], state[0]
     if p.steer_rate_rps > 0.0:
-        heading = steer_heading(s.heading, (line_n, line_e), line_norm, p.steer_min_norm, p.steer_rate_rps, p.dt)
-        if heading != s.heading:  # the upright attitude only when the heading moves (six trig calls)
-            s.heading = heading
-            s.upright0, s.upright1, s.upright2, s.upright3 = upright(heading)
+        _take_heading(state, steer_heading(s.heading, (line_n, line_e), line_norm, p.steer_min_norm,
+                                           p.steer_rate_rps, p.dt))
     e_ref = hover_attitude(p.gravity, (s.upright0, s.upright1, s.upright2, s.upright3), (demand_n, demand_e))
     elevator = 0.0
     if p.elevator_trim_rad_per_mps2 > 0.0:
@@ -214,12 +222,8 @@ class HoverGuidance:
         self._write(cfg)
 
     def _steer(self, heading: float) -> None:
-        """Take the heading reference ``heading`` (rad) and its upright attitude (recomputed
-        only when the heading moves: six trigonometric calls a step otherwise)."""
-        s = self.state[0]
-        if heading != s["heading"]:
-            s["heading"] = heading
-            s["upright0"], s["upright1"], s["upright2"], s["upright3"] = upright(heading)
+        """Take the heading reference ``heading`` (rad) and its upright attitude (:func:`_take_heading`)."""
+        _take_heading(self.state, heading)
 
     def _climb_command(self, h_ref: float) -> float:
         """Climb-rate command (m/s, up positive) at the reference altitude ``h_ref`` (m)."""
