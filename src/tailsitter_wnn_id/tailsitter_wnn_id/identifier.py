@@ -134,13 +134,18 @@ class OnlineIdentifier(ABC):
             if status != kernels.IRREGULAR:
                 self._last_u, self._last_y = u, y  # the last finite inputs
                 self.updates += 1
-                if status & kernels.OUT_OF_BOUND:
-                    self._bound_parameters()
-                if status & kernels.WRAP:
-                    _wrap_in_place(y_hat[_ANGLES])
-                    _wrap_in_place(error[_ANGLES])
-                return IdentifierOutput(y_hat, error, sensitivity)
+                return self._output(status, y_hat, error, sensitivity)
         return self._update_stepwise(u, y)
+
+    def _output(self, status: int, y_hat: np.ndarray, error: np.ndarray, sensitivity: np.ndarray) -> IdentifierOutput:
+        """The update's output after ``kernels.finish`` (its ``status`` bits): the parameters
+        bounded if they left the norm, the angles of the estimate and error wrapped if needed."""
+        if status & kernels.OUT_OF_BOUND:
+            self._bound_parameters()
+        if status & kernels.WRAP:
+            _wrap_in_place(y_hat[_ANGLES])
+            _wrap_in_place(error[_ANGLES])
+        return IdentifierOutput(y_hat, error, sensitivity)
 
     def _update_stepwise(self, u: np.ndarray, y: np.ndarray) -> IdentifierOutput:
         """The update call by call, with the rare branches: screening, the first two samples,
@@ -178,17 +183,12 @@ class OnlineIdentifier(ABC):
         self._learn(error_n)
         self._advance(u_n, y_n, y_hat_n)
         self.updates += 1
-        if not kernels.norm_within(self.theta, self._max_param_sq):
-            self._bound_parameters()
-        elif self.updates % self._guard.snapshot_interval == 0:
-            self._good_theta[:] = self.theta
-        self._y_prev[:] = y  # the caller may reuse its buffer
         y_hat, error, sensitivity = np.empty(N_OUTPUTS), np.empty(N_OUTPUTS), np.empty((N_OUTPUTS, N_INPUTS))
-        if not kernels.physical_output(origin, self._y_scale, y_hat_n, y, sens_n, self._sensitivity_scale,
-                                       y_hat, error, sensitivity, self._work):
-            _wrap_in_place(y_hat[_ANGLES])
-            _wrap_in_place(error[_ANGLES])
-        return IdentifierOutput(y_hat, error, sensitivity)
+        status = kernels.finish(self.theta, self._max_param_sq, self._good_theta,
+                                self.updates % self._guard.snapshot_interval == 0, y, self._y_prev, origin,
+                                self._y_scale, y_hat_n, sens_n, self._sensitivity_scale, y_hat, error, sensitivity,
+                                self._work)  # y_prev = y: the caller may reuse its buffer
+        return self._output(status, y_hat, error, sensitivity)
 
     def retune(self, config) -> None:
         """Take ``config`` (same model) from the next update on; only ``LIVE_FIELDS`` may
