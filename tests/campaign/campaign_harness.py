@@ -6,6 +6,8 @@ from pathlib import Path
 
 import psutil
 
+from tailsitter_bringup.campaign_bench import stop
+
 SMOKE = Path(__file__).parents[2] / "src/tailsitter_bringup/tailsitter_bringup/campaigns/smoke.yaml"
 
 
@@ -32,15 +34,7 @@ def session_processes(gcs_port: int) -> list[psutil.Process]:
 
 def stop_processes(procs: list[psutil.Process]) -> list[psutil.Process]:
     """SIGTERM, then SIGKILL after 10 s; the processes still alive after that (none, normally)."""
-    for proc in procs:
-        try:
-            proc.terminate()
-        except psutil.NoSuchProcess:
-            pass
-    _, alive = psutil.wait_procs(procs, timeout=10)
-    for proc in alive:
-        proc.kill()
-    return psutil.wait_procs(alive, timeout=5)[1]
+    return stop(procs, grace_s=10.0)
 
 
 def sigint_default() -> None:

@@ -1,7 +1,6 @@
 """Campaign files and run sets, without Ray: validation, resolution, run ids, freeze_adaptation, gain_scale."""
 from __future__ import annotations
 
-import socket
 from pathlib import Path
 
 import pytest
@@ -11,6 +10,7 @@ from tailsitter_bringup.campaign.__main__ import EXIT_USAGE, main
 from tailsitter_bringup.campaign.runset import resolve
 from tailsitter_bringup.campaign.schema import (Campaign, CampaignFileError, PerturbationSet, load_campaign,
                                                  shipped_campaigns)
+from tailsitter_bringup.campaign_bench import free_port
 
 BASE = {"name": "t", "phases": ["cruise"], "seeds": [0, 1], "overrides": {"duration_s": 1.0}}
 
@@ -160,9 +160,7 @@ def test_campaign_model_rejects_what_a_file_could_get_wrong(tmp_path):
 
 
 def test_an_address_nothing_listens_at_exits_2_at_once(tmp_path, capsys):
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]  # closed again: nothing listens there
+    port = free_port()  # closed again: nothing listens there
     out = tmp_path / "out"
     assert main([str(write(tmp_path)), "--address", f"127.0.0.1:{port}", "--out", str(out)]) == EXIT_USAGE
     assert f"cannot join Ray at 127.0.0.1:{port}" in capsys.readouterr().err

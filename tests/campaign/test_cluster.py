@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -17,14 +16,9 @@ import yaml
 from campaign_harness import session_processes, sigint_default, stop_processes
 from tailsitter_bringup.campaign.engine import LOOPBACK_ENV
 from tailsitter_bringup.campaign.table import RUNS_FILE
+from tailsitter_bringup.campaign_bench import free_port
 
 RAY = Path(sys.executable).with_name("ray")
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @pytest.fixture(scope="module")

@@ -126,8 +126,8 @@ def adopt_orphans() -> None:
         raise OSError(ctypes.get_errno(), "prctl(PR_SET_CHILD_SUBREAPER)")
 
 
-def stop(procs: list[psutil.Process]) -> list[psutil.Process]:
-    """SIGTERM to every process, SIGKILL to those alive ``STOP_GRACE_S`` later; the processes
+def stop(procs: list[psutil.Process], grace_s: float = STOP_GRACE_S) -> list[psutil.Process]:
+    """SIGTERM to every process, SIGKILL to those alive ``grace_s`` later; the processes
     still alive after that (none, normally). Never ``ray stop``, which stops every Ray on the
     machine."""
     for proc in procs:
@@ -135,7 +135,7 @@ def stop(procs: list[psutil.Process]) -> list[psutil.Process]:
             proc.terminate()
         except psutil.NoSuchProcess:
             pass
-    _, alive = psutil.wait_procs(procs, timeout=STOP_GRACE_S)
+    _, alive = psutil.wait_procs(procs, timeout=grace_s)
     for proc in alive:
         try:
             proc.kill()
@@ -145,6 +145,7 @@ def stop(procs: list[psutil.Process]) -> list[psutil.Process]:
 
 
 def free_port() -> int:
+    """A loopback TCP port nothing listens at (bound and closed again)."""
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
