@@ -39,9 +39,9 @@ def rms_after_warmup(t, y, y_hat, warmup_s: float) -> dict[str, float]:
     keep = t >= warmup_s
     if not keep.any():
         raise ValueError(f"warmup_s = {warmup_s} s leaves no sample (last t = {t.max() if t.size else None} s)")
-    error = y[keep] - y_hat[keep]
-    error[:, ANGLES] = wrap_to_pi(error[:, ANGLES])
-    return {name: float(np.sqrt(np.mean(np.square(error[:, i])))) for i, name in enumerate(STATE_NAMES)}
+    error = (y[keep] - y_hat[keep]).T.copy()  # one contiguous row per state: numpy sums each row pairwise,
+    error[ANGLES] = wrap_to_pi(error[ANGLES])  # as it would the column alone (the same numbers)
+    return dict(zip(STATE_NAMES, np.sqrt(np.mean(np.square(error), axis=1)).tolist()))
 
 
 def plant_one_step_jacobian(sim, command, eps: float = 1e-3) -> np.ndarray:
