@@ -228,6 +228,17 @@ def fly_once(campaign_file: Path, out: Path, workers: int, head: Head | None = N
             "worker_started_s": sorted(start - begin_epoch for pid, (_, _, start) in after.items() if pid in flew)}
 
 
+def overhead_pct(r: dict) -> float:
+    """The campaign's wall time against its runs' own wall times shared over the workers, %."""
+    return 100.0 * (r["wall_s"] / (r["sum_run_wall_s"] / r["workers"]) - 1.0)
+
+
+def first_row_delay_s(r: dict) -> float:
+    """How long after its own flight the first row was written: the worker's start, importing
+    the flight code, and that run's metrics (s)."""
+    return r["first_row_s"] - r["first_row_own_s"]
+
+
 def report(results: dict[int, dict], duration_s: float, start_name: str) -> None:
     """The breakdown of one mode's campaigns, then its four lines."""
     for workers, r in results.items():
@@ -240,9 +251,9 @@ def report(results: dict[int, dict], duration_s: float, start_name: str) -> None
               f"campaign: workers {r['worker_cpu_s']:.2f} s, driver and Ray's servers {r['other_cpu_s']:.2f} s "
               f"({100 * r['other_cpu_s'] / r['worker_cpu_s']:.1f} % of the workers')")
     rate = {w: r["runs"] / r["wall_s"] for w, r in results.items()}
-    overhead = {w: 100.0 * (r["wall_s"] / (r["sum_run_wall_s"] / w) - 1.0) for w, r in results.items()}
+    overhead = {w: overhead_pct(r) for w, r in results.items()}
     for w, r in results.items():
-        start = r["first_row_s"] - r["first_row_own_s"]
+        start = first_row_delay_s(r)
         per_run = (r["wall_s"] - start - r["sum_run_wall_s"] / w) / (r["runs"] / w)
         print(f"{w} worker(s), where the overhead goes: the first row was written {r['first_row_s']:.2f} s after the "
               f"first chunk was handed out, {start:.2f} s past its own flight (the worker's start, importing the "
@@ -295,8 +306,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"\n{title}:")
             for w, r in first_on_head.items() if mode == "head" else ():
                 print(f"the head's first campaign, {w} worker(s), not counted below: {r['runs'] / r['wall_s']:.1f} "
-                      f"runs/s, overhead {100.0 * (r['wall_s'] / (r['sum_run_wall_s'] / w) - 1.0):.1f} %, first row "
-                      f"{r['first_row_s'] - r['first_row_own_s']:.2f} s past its own flight, joining {r['ray_start_s']:.2f} s")
+                      f"runs/s, overhead {overhead_pct(r):.1f} %, first row "
+                      f"{first_row_delay_s(r):.2f} s past its own flight, joining {r['ray_start_s']:.2f} s")
             report(modes[mode], args.duration, "Ray's start" if mode == "local" else "joining the head")
     return 0 if same else 1
 
