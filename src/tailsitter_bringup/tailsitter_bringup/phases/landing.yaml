@@ -85,7 +85,8 @@ controller:
                    # b_0 / b_hat (the rls's q/delta_e) gives a weaker elevator its loop gain back; the error energy
                    # (1 % of the tuned kp per sample) is the error-energy law this channel had on its own before
                    # ratio_min 1: a stronger elevator (the heavier vehicle's, in more propwash) keeps its design gains
-      gain_min: {kp: -3.0, ki: -0.03, kd: -0.05}
+      gain_min: {kp: -2.5, ki: -0.03, kd: -0.05}   # kp at most 1.25 x tuned: on half an elevator more kp spends the
+                   # travel the wind's trim leaves on noise (docs/decisions/2026-12-17-hover-weak-elevator.md)
       gain_max: {kp: -1.0, ki: -0.01, kd: 0.0}
       limits: [-0.4, 0.4]
       sensitivity_output: q
