@@ -15,3 +15,8 @@ if [ ! -f "$stamp" ] || ! cmp -s requirements.txt "$stamp"; then
 fi
 .venv/bin/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation \
   -e src/tailsitter_sim -e src/tailsitter_wnn_id -e src/tailsitter_awpid -e src/tailsitter_bringup
+# Byte-compile the four packages, as pip does for a regular install (an editable one is left as
+# source): a campaign's Ray workers, the ROS nodes and the CLI then read the byte code at every
+# start even where PYTHONDONTWRITEBYTECODE keeps Python from caching it (about 0.2 s of each
+# worker's start; docs/campaigns.md, Benchmark). A module edited since is compiled afresh.
+.venv/bin/python -m compileall -q src
