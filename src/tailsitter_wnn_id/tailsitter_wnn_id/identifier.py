@@ -108,7 +108,7 @@ class OnlineIdentifier(ABC):
         self._dy0 = np.zeros(N_OUTPUTS)  # operating point of the increment outputs
         self._reset_model()
         self._good_theta = self.theta.copy()
-        self._arguments: tuple | None = None  # the update kernel's (:meth:`_kernel_arguments`)
+        self._arguments: tuple | None = None  # the update kernel's (:meth:`_update_arguments`)
 
     @property
     def counters(self) -> dict[str, int]:
@@ -227,11 +227,18 @@ class OnlineIdentifier(ABC):
         if owners.size:
             self._trip(np.arange(N_OUTPUTS) if (owners < 0).any() else np.unique(owners))
 
-    def _kernel_arguments(self) -> tuple:
+    def _update_arguments(self) -> tuple:
         """The arguments of the model's ``update`` kernel after (u, y, snapshot) and the model's
-        own per-call ones, up to the model's arrays (``identifier_kernels``: prepare, the guard's
-        test, finish). Made once and kept in ``self._arguments`` (about 0.7 us of attribute reads
-        a step otherwise) until reset, retune, copy or a stepwise update, which may replace an array."""
+        own per-call ones: :meth:`_kernel_arguments`, then :meth:`_model_arguments`. Made once
+        and kept in ``self._arguments`` (about 0.7 us of attribute reads a step otherwise) until
+        reset, retune, copy or a stepwise update, which may replace an array."""
+        if self._arguments is None:
+            self._arguments = (*self._kernel_arguments(), *self._model_arguments())
+        return self._arguments
+
+    def _kernel_arguments(self) -> tuple:
+        """The shared part of :meth:`_update_arguments`, up to the model's arrays
+        (``identifier_kernels``: prepare, the guard's test, finish)."""
         guard = self._guard
         return (self._u0, self._y0, self._y_prev, self._dy0, self._increments, self._u_scale, self._y_scale,
                 self._work_u_n, self._work_y_n, self._work_origin, self._work, self._work_error_n,
@@ -272,11 +279,16 @@ class OnlineIdentifier(ABC):
         """Shift the histories by one step."""
 
     @abstractmethod
+    def _model_arguments(self) -> tuple:
+        """The model's part of :meth:`_update_arguments`: its arrays and settings, in its
+        ``update`` kernel's order."""
+
+    @abstractmethod
     def _regular_update(self, u: np.ndarray, y: np.ndarray, snapshot: bool, y_hat: np.ndarray, error: np.ndarray,
                         sensitivity: np.ndarray) -> int:
-        """The model's compiled ``update`` kernel with :meth:`_kernel_arguments` (kept in
-        ``self._arguments``) and the model's state: the whole update into y_hat, error and
-        sensitivity, or ``identifier_kernels.IRREGULAR`` with nothing kept."""
+        """The model's compiled ``update`` kernel with :meth:`_update_arguments` and the
+        model's state: the whole update into y_hat, error and sensitivity, or
+        ``identifier_kernels.IRREGULAR`` with nothing kept."""
 
     @abstractmethod
     def _restart_recursion(self, outputs: np.ndarray) -> None:

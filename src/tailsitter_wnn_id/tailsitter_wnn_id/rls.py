@@ -68,14 +68,13 @@ class RLSIdentifier(OnlineIdentifier):
     def _advance(self, u_n: np.ndarray, y_n: np.ndarray, y_hat_n: np.ndarray) -> None:
         kernels.advance(self._phi, y_n, self._n_y, N_INPUTS)
 
+    def _model_arguments(self) -> tuple:
+        cfg = self.config
+        return (self._phi, self.Theta, self.P, self._n_y, cfg.forgetting, cfg.max_trace, self._P_phi,
+                self._y_hat_n, self._sensitivity_n)
+
     def _regular_update(self, u, y, snapshot, y_hat, error, sensitivity) -> int:
-        arguments = self._arguments
-        if arguments is None:
-            cfg = self.config
-            arguments = self._arguments = (*self._kernel_arguments(), self._phi, self.Theta, self.P, self._n_y,
-                                           cfg.forgetting, cfg.max_trace, self._P_phi, self._y_hat_n,
-                                           self._sensitivity_n)
-        return kernels.update(u, y, snapshot, *arguments, y_hat, error, sensitivity)
+        return kernels.update(u, y, snapshot, *self._update_arguments(), y_hat, error, sensitivity)
 
     def _restart_recursion(self, outputs: np.ndarray) -> None:
         """The ARX regressor holds measured outputs only: nothing to restart."""

@@ -140,20 +140,19 @@ class WNNIdentifier(OnlineIdentifier):
                         y_hat_n if cfg.feedback == "estimate" else y_n, cfg.persistent_signal, time_lags,
                         self._k * cfg.dt_s)
 
-    def _regular_update(self, u, y, snapshot, y_hat, error, sensitivity) -> int:
-        """``wnn_kernels.update``: the steps of :meth:`_predict`, :meth:`_learn` and
-        :meth:`_advance` in one compiled call."""
-        arguments = self._arguments
-        if arguments is None:
-            cfg, rem = self.config, self.config.remedies
-            time_lags = self._time_lags if cfg.wavelet_argument == "time" else self._no_time_lags
-            arguments = self._arguments = (
-                *self._kernel_arguments(), self._rows, self._grad_rows, self._basis, self._source, self._fed_back,
+    def _model_arguments(self) -> tuple:
+        cfg, rem = self.config, self.config.remedies
+        time_lags = self._time_lags if cfg.wavelet_argument == "time" else self._no_time_lags
+        return (self._rows, self._grad_rows, self._basis, self._source, self._fed_back,
                 cfg.morlet_omega, cfg.n_wavelets, cfg.forward_taps, cfg.feedback_taps, self._row_rates,
                 self._e_filtered, rem.error_filter_alpha, rem.rate_ramp_s, rem.rate_ramp_start, cfg.dt_s,
                 rem.normalized, rem.epsilon, rem.stability_limit, rem.max_step, cfg.a_min, rem.decay, self._theta0,
                 self._last_y_n, cfg.persistent_signal, time_lags, cfg.feedback == "estimate")
-        status = kernels.update(u, y, snapshot, self._k, *arguments, y_hat, error, sensitivity)
+
+    def _regular_update(self, u, y, snapshot, y_hat, error, sensitivity) -> int:
+        """``wnn_kernels.update``: the steps of :meth:`_predict`, :meth:`_learn` and
+        :meth:`_advance` in one compiled call."""
+        status = kernels.update(u, y, snapshot, self._k, *self._update_arguments(), y_hat, error, sensitivity)
         if status != IRREGULAR:
             self._k += 1
         return status
