@@ -163,7 +163,8 @@ controller:
         climb_rate_mps: 1.0
         climb_accel_mps2: 0.5
         outer: {max_tilt_rad: 0.3, heading_rad: 0.0, wind: *hover_wind}  # heading: the belly's at the entry
-  channels:                # the hover set: takeoff.yaml's channels (docs/control.md)
+  channels:                # the hover set: takeoff.yaml's gains and errors; its elevator adapts by the error energy
+                           # alone, kp up to twice the tuned (the take-off phase's: certainty equivalence, 1.25 x; docs/control.md)
     delta_a:               # u1: rotation about body x = about the vertical in hover (heading)
       error: {phi: 1.0, p: 0.2}
       gains: {kp: 1.1, ki: 0.011, kd: 0.0}
@@ -238,7 +239,7 @@ controller:
         limits: [-0.4, 0.4]
         sensitivity_output: r
         sensitivity_sign: 1
-    landing:               # landing.yaml's channels
+    landing:               # landing.yaml's gains and errors; its elevator by the error energy alone, kp up to 1.5 x
       delta_a:               # u1: rotation about body x = about the vertical in hover (heading)
         error: {phi: 1.0, p: 0.2}
         gains: {kp: 1.1, ki: 0.011, kd: 0.0}
@@ -275,7 +276,8 @@ controller:
         limits: [-0.4, 0.4]
         sensitivity_output: r
         sensitivity_sign: 1
-    fixed_wing:            # cruise.yaml's channels (the throttle tracks TECS's total energy E)
+    fixed_wing:            # cruise.yaml's gains and errors (the throttle tracks TECS's total energy E); its elevator and
+                           # throttle not adapted (the cruise phase's are: certainty equivalence, the error energy)
       delta_a:               # u1: roll
         error: {phi: 1.0, p: 0.2}
         gains: {kp: 1.1, ki: 0.011, kd: 0.0}
