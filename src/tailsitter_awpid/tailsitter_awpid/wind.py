@@ -77,16 +77,21 @@ class AirDataWind:
 HOVER_OBSERVER = np.dtype([(name, np.float64) for name in ("l1", "l2", "gravity", "dt", "v_hat_n", "v_hat_e",
                                                                "v_hat_d", "thrust", "accel_n", "accel_e")])
 """The hover observer's gains 2 w0 and w0^2, gravity (m/s^2), dt (s), and its state (one record):
-v_hat (m/s, NED), the specific thrust f_hat (m/s^2) and a_w_hat (m/s^2, north, east)."""
+v_hat (m/s, NED; nan until the first step latches it), the specific thrust f_hat (m/s^2) and
+a_w_hat (m/s^2, north, east)."""
 
 
 @exact_jit
 def _hover_observer_step(o, vn, ve, vd, e):
     """One Euler step of the hover observer (module docstring) on the record ``o`` from the
-    measured NED velocity (m/s) and attitude ``e`` (body -> NED); returns a_w_hat (north, east)."""
+    measured NED velocity (m/s) and attitude ``e`` (body -> NED); returns a_w_hat (north, east).
+    The first step latches v_hat to the measurement and f_hat to the thrust that holds gravity."""
     s = o[0]
     bn, be, bd = rotate(e, (1.0, 0.0, 0.0))
     bd = min(bd, -0.5)  # body x down component, kept below -0.5 (beyond 60 deg of tilt the model is void)
+    if np.isnan(s.v_hat_n):
+        s.v_hat_n, s.v_hat_e, s.v_hat_d = vn, ve, vd
+        s.thrust = s.gravity / -bd
     hn, he, hd, an, ae, f = s.v_hat_n, s.v_hat_e, s.v_hat_d, s.accel_n, s.accel_e, s.thrust
     i_n, i_e, i_d = vn - hn, ve - he, vd - hd  # innovations
     dt, l1, l2 = s.dt, s.l1, s.l2
@@ -107,20 +112,13 @@ class HoverForceWind:
     def __init__(self, cfg: WindEstimatorConfig, gravity: float, dt: float) -> None:
         w0 = 1.0 / cfg.filter_s
         self.k = cfg.hover_drag_per_mass_per_m
-        self.gravity = gravity
         self.observer = np.zeros(1, HOVER_OBSERVER)
         o = self.observer[0]
         o["l1"], o["l2"], o["gravity"], o["dt"] = 2.0 * w0, w0 * w0, gravity, dt
-        o["thrust"] = gravity  # m/s^2, specific thrust along body x
-        self.started = False  # v_hat and f_hat latched from the first measurement
+        o["v_hat_n"] = np.nan  # latched from the first measurement (with f_hat)
 
     def update(self, v_ned: Vec3, e: Quat, air_data: tuple[float, float, float]) -> WindEstimate:
         """Measured NED velocity (m/s) and attitude (body -> NED); the air data is not used."""
-        if not self.started:
-            self.started = True
-            o = self.observer[0]
-            o["v_hat_n"], o["v_hat_e"], o["v_hat_d"] = v_ned
-            o["thrust"] = self.gravity / -min(rotate(e, (1.0, 0.0, 0.0))[2], -0.5)
         an, ae = _hover_observer_step(self.observer, v_ned[0], v_ned[1], v_ned[2], e)
         a = math.hypot(an, ae)
         speed = math.sqrt(a / self.k)  # |a_w| = k |w|^2
