@@ -110,3 +110,50 @@ def test_an_override_naming_another_law_or_kind_replaces_the_mapping_instead_of_
     assert same["adaptation"]["learning_rates"] == {"kp": 2.0, "ki": 0.0, "kd": 0.0}  # same law: merged
     cfg = load_phase("cruise", overrides={"controller": {"channels": {"delta_e": {"adaptation": {"law": "none"}}}}})
     assert cfg.controller.channels.delta_e.adaptation.law == "none"
+
+
+@pytest.mark.parametrize("preset", ["default", "paper_scheme", "certainty_equivalence"])
+def test_the_mission_flies_the_single_phases_channels_under_the_same_preset(preset):
+    mission = load_phase("mission", preset).controller
+    assert mission.channels == load_phase("takeoff", preset).controller.channels
+    assert mission.channel_sets["landing"] == load_phase("landing", preset).controller.channels
+    assert mission.channel_sets["fixed_wing"] == load_phase("cruise", preset).controller.channels
+
+
+def write_mission(tmp_path, edit):
+    data = yaml.safe_load(phase_file("mission")[0])
+    edit(data["controller"]["channel_sets"])
+    path = tmp_path / "mission-variant.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_channels_written_beside_from_phase_merge_over_the_phases():
+    path_edit = {"controller": {"channel_sets": {"fixed_wing": {"delta_e": {"gains": {"kp": -4.0}}}}}}
+    fixed_wing = load_phase("mission", overrides=path_edit).controller.channel_sets["fixed_wing"]
+    cruise = load_phase("cruise").controller.channels
+    assert fixed_wing.delta_e.gains.kp == -4.0 and fixed_wing.delta_e.gains.ki == cruise.delta_e.gains.ki
+    assert fixed_wing.delta_e.adaptation == cruise.delta_e.adaptation and fixed_wing.delta_t == cruise.delta_t
+
+
+def test_a_bad_channel_reference_is_named(tmp_path):
+    path = write_mission(tmp_path, lambda sets: sets["fixed_wing"].update(from_phase="cruse"))
+    with pytest.raises(PhaseConfigError, match=r"controller\.channel_sets\.fixed_wing\.from_phase: phase 'cruse'"):
+        load_phase(path)
+    path = write_mission(tmp_path, lambda sets: sets["fixed_wing"].update(from_phase="identification"))
+    with pytest.raises(PhaseConfigError, match=r"fixed_wing\.from_phase: .*identification\.yaml has no controller\.channels"):
+        load_phase(path)
+    path = write_mission(tmp_path, lambda sets: sets["fixed_wing"].update(from_phase=3))
+    with pytest.raises(PhaseConfigError, match=r"fixed_wing\.from_phase: 3 is not a phase name or file"):
+        load_phase(path)
+
+
+def test_a_channel_reference_to_a_phase_that_itself_refers_is_refused(tmp_path):
+    other = tmp_path / "refers.yaml"
+    data = yaml.safe_load(phase_file("takeoff")[0])
+    data["controller"]["channels"] = {"from_phase": "takeoff"}
+    other.write_text(yaml.safe_dump(data))
+    assert load_phase(other).controller.channels == load_phase("takeoff").controller.channels
+    path = write_mission(tmp_path, lambda sets: sets["landing"].update(from_phase=str(other)))
+    with pytest.raises(PhaseConfigError, match=r"landing\.from_phase: .*refers\.yaml has no controller\.channels of its own"):
+        load_phase(path)

@@ -8,6 +8,12 @@ its own section from ROS parameters with the same models.
 
 ``presets`` maps a name to a partial phase (a nested mapping) merged over the file before
 validation (``--preset NAME``); the file itself is the default preset.
+
+A channel set (``controller.channels``, or ``controller.channel_sets.<name>`` in a mission)
+may be written ``{from_phase: NAME}``: phase NAME's ``controller.channels``, under NAME's
+preset of the same name as this file's if NAME has one (else NAME's default), with any
+channels written beside ``from_phase`` merged over them. So the mission flies the single
+phases' channels and cannot drift from them.
 """
 from __future__ import annotations
 
@@ -346,11 +352,12 @@ def phase_file(name_or_path: str | Path) -> tuple[str, str]:
     return path.read_text(), str(path)
 
 
-def load_phase(name_or_path: str | Path, preset: str = "default", overrides: dict | None = None) -> PhaseConfig:
-    """Load, merge ``preset`` and ``overrides`` (nested mapping) and validate a phase.
+CHANNELS_FROM = "from_phase"
+"""The key of a channel set that takes another phase file's ``controller.channels``."""
 
-    Raises PhaseConfigError naming the bad file, preset or key.
-    """
+
+def _read_phase(name_or_path: str | Path) -> tuple[dict, str]:
+    """(raw mapping, source) of a phase file, before presets; PhaseConfigError if it is not one."""
     text, source = phase_file(name_or_path)
     try:
         data = yaml.safe_load(text)
@@ -358,6 +365,51 @@ def load_phase(name_or_path: str | Path, preset: str = "default", overrides: dic
         raise PhaseConfigError(f"{source}: not valid YAML: {err}") from None
     if not isinstance(data, dict):
         raise PhaseConfigError(f"{source}: the top level must be a mapping")
+    return data, source
+
+
+def _referenced_channels(name: Any, preset: str, where: str) -> dict:
+    """Phase ``name``'s ``controller.channels`` under its preset ``preset`` (its default if it
+    has none of that name); ``where`` names the referencing key in errors."""
+    if not isinstance(name, str):
+        raise PhaseConfigError(f"{where}: {name!r} is not a phase name or file")
+    try:
+        data, source = _read_phase(name)
+    except PhaseConfigError as err:
+        raise PhaseConfigError(f"{where}: {err}") from None
+    presets = data.pop("presets", {}) or {}
+    if preset in presets:
+        data = deep_merge(data, presets[preset])
+    channels = (data.get("controller") or {}).get("channels")
+    if not isinstance(channels, dict) or CHANNELS_FROM in channels:
+        raise PhaseConfigError(f"{where}: {source} has no controller.channels of its own to take")
+    return channels
+
+
+def resolve_channel_references(data: dict, source: str, preset: str) -> None:
+    """Replace, in place, each ``{from_phase: NAME, ...}`` channel set of ``data`` (the phase
+    of ``source`` merged with ``preset``) by NAME's channels with the rest merged over them."""
+    controller = data.get("controller")
+    if not isinstance(controller, dict):
+        return
+    sets = controller.get("channel_sets")
+    places = [("controller.channels", controller, "channels")]
+    if isinstance(sets, dict):
+        places += [(f"controller.channel_sets.{name}", sets, name) for name in sets]
+    for where, parent, key in places:
+        written = parent.get(key)
+        if isinstance(written, dict) and CHANNELS_FROM in written:
+            extra = {k: v for k, v in written.items() if k != CHANNELS_FROM}
+            taken = _referenced_channels(written[CHANNELS_FROM], preset, f"{source}: {where}.{CHANNELS_FROM}")
+            parent[key] = deep_merge(taken, extra)
+
+
+def load_phase(name_or_path: str | Path, preset: str = "default", overrides: dict | None = None) -> PhaseConfig:
+    """Load, merge ``preset`` and ``overrides`` (nested mapping) and validate a phase.
+
+    Raises PhaseConfigError naming the bad file, preset or key.
+    """
+    data, source = _read_phase(name_or_path)
     presets = data.pop("presets", {}) or {}
     if preset != "default":
         if preset not in presets:
@@ -367,6 +419,7 @@ def load_phase(name_or_path: str | Path, preset: str = "default", overrides: dic
     data.setdefault("preset", preset)  # a resolved file keeps the preset it was made with
     if overrides:
         data = deep_merge(data, overrides)
+    resolve_channel_references(data, source, preset)
     try:
         return PhaseConfig.model_validate(data)
     except ValidationError as err:

@@ -25,10 +25,11 @@ initial_state:           # standing on the pad at the origin (Table 1's take-off
   psi: 0.0
   notes: Table 1's take-off state; pd = 0 is the ground, the pad is at the origin.
 initial_command: trim_hover
-identifiers:
-  drive: wnn
+identifiers:               # the single phases': the rls drives the adaptation, the wnn runs beside it
+  drive: rls
   run:
     wnn: {}
+    rls: {}
 controller:
   dt_s: 0.01
   airspeed_filter_s: 0.02   # s, wind-along-path low-pass of the pitot airspeed (cruise.yaml's; docs/control.md)
@@ -163,50 +164,17 @@ controller:
         climb_rate_mps: 1.0
         climb_accel_mps2: 0.5
         outer: {max_tilt_rad: 0.3, heading_rad: 0.0, wind: *hover_wind}  # heading: the belly's at the entry
-  channels:                # the hover set: takeoff.yaml's gains and errors; its elevator adapts by the error energy
-                           # alone, kp up to twice the tuned (the take-off phase's: certainty equivalence, 1.25 x; docs/control.md)
-    delta_a:               # u1: rotation about body x = about the vertical in hover (heading)
-      error: {phi: 1.0, p: 0.2}
-      gains: {kp: 1.1, ki: 0.011, kd: 0.0}
-      adaptation: {law: lyapunov, rates: {kp: 0.011, ki: 0.00011, kd: 0.0}, error_scale: 0.05, dead_zone: 0.01, leakage: 0.002}
-      gain_min: {kp: 0.55, ki: 0.0055, kd: 0.0}
-      gain_max: {kp: 2.2, ki: 0.022, kd: 0.05}
-      limits: [-0.4, 0.4]
-      sensitivity_output: p
-      sensitivity_sign: 1
-    delta_e:               # u2: rotation about body y (east): tilts the thrust north/south
-      error: {theta: 1.0, q: 0.133}
-      gains: {kp: -2.0, ki: -0.02, kd: 0.0}
-      adaptation: {law: lyapunov, rates: {kp: 0.02, ki: 0.0002, kd: 0.0}, error_scale: 0.05, dead_zone: 0.01, leakage: 0.002}
-      gain_min: {kp: -4.0, ki: -0.04, kd: -0.05}
-      gain_max: {kp: -1.0, ki: -0.01, kd: 0.0}
-      limits: [-0.4, 0.4]
-      sensitivity_output: q
-      sensitivity_sign: 1
-    delta_t:               # u3: thrust along body x = up: altitude and climb rate
-      error: {h: 1.0, u: 0.45}
-      gains: {kp: 0.6, ki: 0.003, kd: 0.0}
-      adaptation: {law: lyapunov, rates: {kp: 0.0, ki: 3.0e-05, kd: 0.0}, error_scale: 0.2, dead_zone: 0.05, leakage: 0.002}
-      gain_min: {kp: 0.3, ki: 0.0015, kd: 0.0}
-      gain_max: {kp: 1.2, ki: 0.006, kd: 0.05}
-      limits: [0.0, 1.0]
-      sensitivity_output: u
-      sensitivity_sign: 1
-    delta_r:               # u4: rotation about body z (north in hover): tilts the thrust east/west
-      error: {psi: 1.0, r: 0.2}
-      gains: {kp: -4.5, ki: -0.045, kd: 0.0}
-      adaptation: {law: none}   # the weakest hover actuator: adapted, it saturated and tipped the landing over
-      gain_min: {kp: -6.0, ki: -0.06, kd: -0.05}
-      gain_max: {kp: -2.0, ki: -0.02, kd: 0.0}
-      limits: [-0.4, 0.4]
-      sensitivity_output: r
-      sensitivity_sign: 1
+  channels: {from_phase: takeoff}   # the hover set: takeoff.yaml's channels, gains and adaptation (flight/config.py)
   channel_sets:
-    transition:            # hover attitude gains; the throttle holds the altitude by the climb rate hdot
+    landing: {from_phase: landing}     # landing.yaml's channels
+    fixed_wing: {from_phase: cruise}   # cruise.yaml's (the throttle tracks TECS's total energy E)
+    transition:            # the mission's own: hover attitude gains, the throttle on the climb rate hdot; not adapted:
+                           # the effectiveness changes with the airspeed within seconds (no one b_0), and the MIT rule
+                           # on the rls's sensitivity ran the gains to their bounds (docs/control.md, "The mission")
       delta_a:               # u1: rotation about body x = about the vertical in hover (heading)
         error: {phi: 1.0, p: 0.2}
         gains: {kp: 1.1, ki: 0.011, kd: 0.0}
-        adaptation: {law: mit, learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}}
+        adaptation: {law: none}
         gain_min: {kp: 0.55, ki: 0.0055, kd: 0.0}
         gain_max: {kp: 1.65, ki: 0.0165, kd: 0.05}
         limits: [-0.4, 0.4]
@@ -215,7 +183,7 @@ controller:
       delta_e:               # u2: rotation about body y (east): tilts the thrust north/south
         error: {theta: 1.0, q: 0.133}
         gains: {kp: -2.0, ki: -0.02, kd: 0.0}
-        adaptation: {law: mit, learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}}
+        adaptation: {law: none}
         gain_min: {kp: -3.0, ki: -0.03, kd: -0.05}
         gain_max: {kp: -1.0, ki: -0.01, kd: 0.0}
         limits: [-0.4, 0.4]
@@ -224,7 +192,7 @@ controller:
       delta_t:               # u3: thrust along body x = up: altitude and climb rate
         error: {h: 1.0, hdot: 0.45}
         gains: {kp: 0.6, ki: 0.003, kd: 0.0}
-        adaptation: {law: mit, learning_rates: {kp: 0.1, ki: 0.001, kd: 0.001}}
+        adaptation: {law: none}
         gain_min: {kp: 0.3, ki: 0.0015, kd: 0.0}
         gain_max: {kp: 0.9, ki: 0.006, kd: 0.05}
         limits: [0.0, 1.0]
@@ -233,92 +201,12 @@ controller:
       delta_r:               # u4: rotation about body z (north in hover): tilts the thrust east/west
         error: {psi: 1.0, r: 0.2}
         gains: {kp: -4.5, ki: -0.045, kd: 0.0}
-        adaptation: {law: mit, learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}}
+        adaptation: {law: none}
         gain_min: {kp: -6.0, ki: -0.06, kd: -0.05}
         gain_max: {kp: -2.0, ki: -0.02, kd: 0.0}
         limits: [-0.4, 0.4]
         sensitivity_output: r
         sensitivity_sign: 1
-    landing:               # landing.yaml's gains and errors; its elevator by the error energy alone, kp up to 1.5 x
-      delta_a:               # u1: rotation about body x = about the vertical in hover (heading)
-        error: {phi: 1.0, p: 0.2}
-        gains: {kp: 1.1, ki: 0.011, kd: 0.0}
-        adaptation: {law: lyapunov, rates: {kp: 0.011, ki: 0.00011, kd: 0.0}, error_scale: 0.05, dead_zone: 0.01, leakage: 0.002}
-        gain_min: {kp: 0.55, ki: 0.0055, kd: 0.0}
-        gain_max: {kp: 1.65, ki: 0.0165, kd: 0.05}
-        limits: [-0.4, 0.4]
-        sensitivity_output: p
-        sensitivity_sign: 1
-      delta_e:               # u2: rotation about body y (east): tilts the thrust north/south
-        error: {theta: 1.0, q: 0.133}
-        gains: {kp: -2.0, ki: -0.02, kd: 0.0}
-        adaptation: {law: lyapunov, rates: {kp: 0.02, ki: 0.0002, kd: 0.0}, error_scale: 0.05, dead_zone: 0.01, leakage: 0.002}
-        gain_min: {kp: -3.0, ki: -0.03, kd: -0.05}
-        gain_max: {kp: -1.0, ki: -0.01, kd: 0.0}
-        limits: [-0.4, 0.4]
-        sensitivity_output: q
-        sensitivity_sign: 1
-      delta_t:               # u3: thrust along body x = up: altitude and climb rate
-        error: {h: 1.0, u: 0.45}
-        gains: {kp: 0.6, ki: 0.003, kd: 0.0}
-        adaptation: {law: lyapunov, rates: {kp: 0.0, ki: 3.0e-05, kd: 0.0}, error_scale: 0.2, dead_zone: 0.05, leakage: 0.002}
-        gain_min: {kp: 0.3, ki: 0.0015, kd: 0.0}
-        gain_max: {kp: 0.9, ki: 0.0045, kd: 0.05}
-        limits: [0.0, 1.0]
-        sensitivity_output: u
-        sensitivity_sign: 1
-      delta_r:               # u4: rotation about body z (north in hover): tilts the thrust east/west
-        error: {psi: 1.0, r: 0.2}
-        gains: {kp: -4.5, ki: -0.045, kd: 0.0}
-        adaptation: {law: none}   # the weakest hover actuator: adapted, it saturated and tipped the landing over
-        gain_min: {kp: -6.0, ki: -0.06, kd: -0.05}
-        gain_max: {kp: -2.0, ki: -0.02, kd: 0.0}
-        limits: [-0.4, 0.4]
-        sensitivity_output: r
-        sensitivity_sign: 1
-    fixed_wing:            # cruise.yaml's gains and errors (the throttle tracks TECS's total energy E); its elevator and
-                           # throttle not adapted (the cruise phase's are: certainty equivalence, the error energy)
-      delta_a:               # u1: roll
-        error: {phi: 1.0, p: 0.2}
-        gains: {kp: 1.1, ki: 0.011, kd: 0.0}
-        adaptation: {law: lyapunov, rates: {kp: 0.022, ki: 0.00022, kd: 0.0}, error_scale: 0.05, dead_zone: 0.01, leakage: 0.002}
-        gain_min: {kp: 0.55, ki: 0.0055, kd: 0.0}
-        gain_max: {kp: 2.2, ki: 0.022, kd: 0.05}
-        limits: [-0.4, 0.4]
-        sensitivity_output: p
-        sensitivity_sign: 1
-        zero_error_history: true   # act on the initial (gust) error at once, not only through ki
-      delta_e:               # u2: pitch (reference from the altitude loop); stiff against the gusts' alpha
-        error: {theta: 1.0, q: 0.03}   # the airframe damps pitch itself (M_q = -19.5 /s): zeta 0.8 with this
-        gains: {kp: -5.0, ki: -0.05, kd: 0.0}
-        adaptation: {law: none}   # adapted, it followed the stall limiter's noisy reference (heavy vehicle worse)
-        gain_min: {kp: -7.5, ki: -0.075, kd: -0.05}
-        gain_max: {kp: -2.5, ki: -0.025, kd: 0.0}
-        limits: [-0.4, 0.4]
-        sensitivity_output: q
-        sensitivity_sign: 1
-        zero_error_history: true   # act on the initial (gust) error at once, not only through ki
-      delta_t:               # u3: TECS's total energy E (m) plus the airspeed (the fastest speed actuator)
-        error: {E: 0.4, Va: 0.7}   # = Va 0.99 + h 0.4 (E = h_err + 0.73 Va_err); E alone (1.36): Va RMS 0.25-0.27 on every seed
-        gains: {kp: 2.0, ki: 0.02, kd: 0.0}
-        adaptation: {law: none}   # the airspeed is bound by the throttle's authority, not by its gain
-        gain_min: {kp: 1.0, ki: 0.01, kd: 0.0}
-        gain_max: {kp: 3.0, ki: 0.03, kd: 0.05}
-        limits: [0.0, 1.0]
-        sensitivity_output: u
-        sensitivity_sign: 1
-        zero_error_history: true   # act on the initial (gust) error at once, not only through ki
-        windup_memory_s: 0.5   # s: the throttle touches 0 in gusts; a clipped memory would bias Va high (too fast)
-      delta_r:               # u4: yaw (heading), stiff against the sideslip gusts' weathercocking
-        error: {psi: 1.0, r: 0.25}
-        gains: {kp: -3.5, ki: -0.035, kd: 0.0}
-        adaptation: {law: lyapunov, rates: {kp: 0.07, ki: 0.0007, kd: 0.0}, error_scale: 0.05, dead_zone: 0.01, leakage: 0.002}
-        gain_min: {kp: -7.0, ki: -0.07, kd: -0.05}
-        gain_max: {kp: -1.75, ki: -0.0175, kd: 0.0}
-        limits: [-0.4, 0.4]
-        sensitivity_output: r
-        sensitivity_sign: 1
-        zero_error_history: true   # act on the initial (gust) error at once, not only through ki
 duration_s: 150.0
 criteria:
   identification_warmup_s: 2.0
@@ -334,63 +222,14 @@ criteria:
   no_abort: {threshold: 1.0}
 deviations:
   - "The paper has no mission: it flies take-off, cruise and landing separately and leaves the transitions for future work."
-presets:
+presets:                   # a from_phase channel set takes its phase's preset of the same name
   paper_scheme:            # the shipped gains adapted by eqs 33-35 (MIT rule, Gamma = e * the wnn's sensitivity,
-    controller:            # drive: wnn), bounds +-50 %: each set as its single phase's preset (the transitions' already are)
-      channels: &hover_paper_scheme   # takeoff.yaml's and landing.yaml's paper_scheme
-        delta_a:
-          adaptation: {law: mit, learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}}
-          gain_min: {kp: 0.55, ki: 0.0055, kd: 0.0}
-          gain_max: {kp: 1.65, ki: 0.0165, kd: 0.05}
-        delta_e:
-          adaptation: {law: mit, learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}}
-          gain_min: {kp: -3.0, ki: -0.03, kd: -0.05}
-          gain_max: {kp: -1.0, ki: -0.01, kd: 0.0}
-        delta_t:
-          adaptation: {law: mit, learning_rates: {kp: 0.1, ki: 0.001, kd: 0.001}}
-          gain_min: {kp: 0.3, ki: 0.0015, kd: 0.0}
-          gain_max: {kp: 0.9, ki: 0.006, kd: 0.05}
-        delta_r:
-          adaptation: {law: mit, learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}}
-          gain_min: {kp: -6.0, ki: -0.06, kd: -0.05}
-          gain_max: {kp: -2.0, ki: -0.02, kd: 0.0}
-      channel_sets:
-        landing: *hover_paper_scheme
-        fixed_wing:        # cruise.yaml's paper_scheme
-          delta_a:
-            adaptation: {law: mit, learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}}
-            gain_min: {kp: 0.55, ki: 0.0055, kd: 0.0}
-            gain_max: {kp: 1.65, ki: 0.0165, kd: 0.05}
-          delta_e:
-            adaptation: {law: mit, learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}}
-            gain_min: {kp: -7.5, ki: -0.075, kd: -0.05}
-            gain_max: {kp: -2.5, ki: -0.025, kd: 0.0}
-          delta_t:
-            adaptation: {law: mit, learning_rates: {kp: 0.1, ki: 0.001, kd: 0.001}}
-            gain_min: {kp: 1.0, ki: 0.01, kd: 0.0}
-            gain_max: {kp: 3.0, ki: 0.03, kd: 0.05}
-          delta_r:
-            adaptation: {law: mit, learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}}
-            gain_min: {kp: -5.25, ki: -0.0525, kd: -0.05}
-            gain_max: {kp: -1.75, ki: -0.0175, kd: 0.0}
-  certainty_equivalence:   # the single phases' preset on each channel set that has one (docs/control.md,
-    # certainty equivalence): the hover and landing sets as takeoff.yaml's and landing.yaml's, fixed_wing
-    # as cruise.yaml's (b_0 of each from its phase); the transition set keeps its law (its effectiveness
-    # changes with the airspeed: no one b_0). The rls runs and drives, so the transition's MIT rule
-    # takes the rls's sensitivity here instead of the wnn's
-    identifiers: {drive: rls, run: {wnn: {}, rls: {}}}
+    identifiers: {drive: wnn}   # drive: wnn), bounds +-50 %: each set its phase's paper_scheme, the transitions' here
     controller:
-      channels: &hover_certainty_equivalence
-        delta_a:
-          adaptation: {law: certainty_equivalence, nominal_sensitivity: 0.7, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}
-        delta_e:
-          adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.72, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}
-        delta_r:
-          adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.145, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}
       channel_sets:
-        landing: *hover_certainty_equivalence
-        fixed_wing:
-          delta_e:
-            adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.62, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}
-          delta_r:
-            adaptation: {law: certainty_equivalence, nominal_sensitivity: -0.28, smoothing: 0.01, dead_zone: 0.005, warmup_samples: 200, ratio_min: 0.5, ratio_max: 2.0, rate: 0.002}
+        transition:
+          delta_a: {adaptation: {law: mit, learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}}}
+          delta_e: {adaptation: {law: mit, learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}}}
+          delta_t: {adaptation: {law: mit, learning_rates: {kp: 0.1, ki: 0.001, kd: 0.001}}}
+          delta_r: {adaptation: {law: mit, learning_rates: {kp: 1.0, ki: 0.01, kd: 0.01}}}
+  certainty_equivalence: {}     # each set its phase's certainty_equivalence preset (docs/control.md); the transitions not adapted
