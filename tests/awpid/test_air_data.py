@@ -24,7 +24,7 @@ def cruise_errors(seconds, perturbation=None, air_data=CRUISE, seed=3):
     estimate, pitot = [], []
     while not flight.done:
         step = flight.step()
-        estimate.append(flight.source.Va_estimate - step.Va)
+        estimate.append(step.output.air_data[0] - step.Va)
         pitot.append(step.air_data[0] - step.Va)
     start = int(2.0 / DT)
     return np.array(estimate[start:]), np.array(pitot[start:]), flight.source.air_data
@@ -89,7 +89,7 @@ def test_a_thrust_loss_in_flight_is_found_from_the_pitot_within_a_fraction_of_a_
     errors = []
     while not flight.done:
         step = flight.step()
-        errors.append(flight.source.Va_estimate - step.Va)
+        errors.append(step.output.air_data[0] - step.Va)
     late = np.abs(np.array(errors[120:]))  # from 0.2 s after the fault on
     if rate > 0.0:
         assert late.max() < 0.1 and abs(flight.source.air_data.scales[1] - 0.7) < 0.01

@@ -104,7 +104,6 @@ class Controller:
         self.guidance = make_guidance(config.guidance, config.gravity_mps2, config.dt_s)
         self.airspeed = ComplementaryAirspeed(config.airspeed_filter_s, config.dt_s)
         self.air_data = None if config.air_data is None else AirDataEKF(config.air_data, config.dt_s)
-        self.Va_estimate: float | None = None  # m/s, the airspeed the last step flew on
         self.wind = make_wind_estimator(config.wind, config.gravity_mps2, config.dt_s)
         self._motor_cut = False
         self._elevator_feedforward: float | None = None  # rad, the last step's (None: latch the next)
@@ -209,7 +208,6 @@ class Controller:
         else:  # the command that acted since the last step: this controller's last output
             Va = self.air_data.update(air, specific_force, e, (p, q, r), float(self.pid.u[ELEVATOR]),
                                       float(self.pid.u[THROTTLE]))
-        self.Va_estimate = Va
         p_ned = (pn, pe, pd)
         v_ned = rotate(e, (u, v, w))
         wind = self.wind.update(v_ned, e, air)

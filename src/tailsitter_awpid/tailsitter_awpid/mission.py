@@ -179,7 +179,7 @@ class MissionController:
         v_ned = rotate(tuple(e.tolist()), tuple(x13[3:6].tolist()))
         if self._t0 is None:
             self._t0, self._h0 = t, -p_ned[2]
-        Va = self.controller.Va_estimate  # the airspeed the step flew on
+        Va = float(out.air_data[0])  # the airspeed the step flew on
         key, reason = self._next(t, p_ned, v_ned, Va, float(air_data[1]))
         if reason is not None:
             self._abort(reason, out.command, tuple(e.tolist()))
