@@ -205,8 +205,11 @@ def test_landing_stands_up_below_the_upright_altitude():
 
 
 def test_the_cruise_speed_integrator_pitches_up_for_a_lasting_surplus_and_stops_at_its_limit():
-    from tailsitter_awpid.guidance import make_guidance
+    from tailsitter_awpid.guidance import _pitch_offset, make_guidance
     from tailsitter_bringup.flight.config import load_phase
+
+    def offset(guidance, Va):  # the pitch offset (rad) on the reference altitude, level: a step of the integral
+        return _pitch_offset(guidance.parameters, guidance.state, 0.0, 0.0, Va)
 
     cfg = load_phase("cruise").controller.guidance
     assert cfg.ki_speed > 0
@@ -214,11 +217,11 @@ def test_the_cruise_speed_integrator_pitches_up_for_a_lasting_surplus_and_stops_
     guidance = make_guidance(cfg, 9.81, 0.01)
     fast = cfg.airspeed_mps + 0.5  # 0.5 m/s too fast, on the reference altitude
     for _ in range(100):  # 1 s
-        extra = guidance._pitch_offset(0.0, 0.0, fast) - without._pitch_offset(0.0, 0.0, fast)
+        extra = offset(guidance, fast) - offset(without, fast)
     assert extra == pytest.approx(cfg.ki_speed * 0.5 * 1.0)  # nose up by ki times the integral, 0.5 m
     for _ in range(10000):
-        extra = guidance._pitch_offset(0.0, 0.0, fast) - without._pitch_offset(0.0, 0.0, fast)
+        extra = offset(guidance, fast) - offset(without, fast)
     assert extra == pytest.approx(cfg.max_speed_integral_rad)  # held at the limit ...
     for _ in range(100):  # ... without winding up: 1 s too slow takes the same 0.5 m off at once
-        extra = guidance._pitch_offset(0.0, 0.0, cfg.airspeed_mps - 0.5) - without._pitch_offset(0.0, 0.0, cfg.airspeed_mps - 0.5)
+        extra = offset(guidance, cfg.airspeed_mps - 0.5) - offset(without, cfg.airspeed_mps - 0.5)
     assert extra == pytest.approx(cfg.max_speed_integral_rad - cfg.ki_speed * 0.5)

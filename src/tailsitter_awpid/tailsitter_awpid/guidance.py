@@ -494,11 +494,6 @@ class CruiseHoldGuidance:
         ``hdot`` (m/s), airspeed ``Va`` (m/s), attitude ``e`` and angle of attack ``alpha`` (rad)."""
         return _pitch_reference(self.parameters, self.state, h_ref, h, hdot, Va, e, alpha)
 
-    def _pitch_offset(self, h_err: float, hdot: float, Va: float) -> float:
-        """Pitch offset (rad) from the altitude error (m), climb rate (m/s) and airspeed (m/s)
-        (:func:`_pitch_offset`; a step of the speed integral where there is one)."""
-        return _pitch_offset(self.parameters, self.state, h_err, hdot, Va)
-
 
 class TECSCruise(CruiseHoldGuidance):
     """Cruise by total-energy control: the pitch offset flies the energy balance (config.
