@@ -138,7 +138,7 @@ def test_channels_written_beside_from_phase_merge_over_the_phases():
 
 def test_a_bad_channel_reference_is_named(tmp_path):
     path = write_mission(tmp_path, lambda sets: sets["fixed_wing"].update(from_phase="cruse"))
-    with pytest.raises(PhaseConfigError, match=r"controller\.channel_sets\.fixed_wing\.from_phase: phase 'cruse'"):
+    with pytest.raises(PhaseConfigError, match=r"controller\.channel_sets\.fixed_wing\.from_phase: phase '.*cruse': neither"):
         load_phase(path)
     path = write_mission(tmp_path, lambda sets: sets["fixed_wing"].update(from_phase="identification"))
     with pytest.raises(PhaseConfigError, match=r"fixed_wing\.from_phase: .*identification\.yaml has no controller\.channels"):
@@ -157,3 +157,41 @@ def test_a_channel_reference_to_a_phase_that_itself_refers_is_refused(tmp_path):
     path = write_mission(tmp_path, lambda sets: sets["landing"].update(from_phase=str(other)))
     with pytest.raises(PhaseConfigError, match=r"landing\.from_phase: .*refers\.yaml has no controller\.channels of its own"):
         load_phase(path)
+
+
+def test_a_channel_reference_is_relative_to_its_file_and_falls_back_to_the_default_preset(tmp_path, monkeypatch):
+    data = yaml.safe_load(phase_file("cruise")[0])
+    data["controller"]["channels"]["delta_e"]["gains"]["kp"] = -4.0
+    (tmp_path / "stiff-cruise.yaml").write_text(yaml.safe_dump(data))
+    mission = yaml.safe_load(phase_file("mission")[0])
+    mission["controller"]["channel_sets"]["fixed_wing"] = {"from_phase": "stiff-cruise.yaml"}
+    mission["presets"]["mine"] = {"duration_s": 10.0}  # a preset neither phase defines
+    (tmp_path / "mission.yaml").write_text(yaml.safe_dump(mission))
+    monkeypatch.chdir(tmp_path.parent)  # the reference is found beside the file, not in the working folder
+    for preset in ("default", "mine"):
+        fixed_wing = load_phase(tmp_path / "mission.yaml", preset).controller.channel_sets["fixed_wing"]
+        assert fixed_wing.delta_e.gains.kp == -4.0 and fixed_wing.delta_t == load_phase("cruise").controller.channels.delta_t
+    assert load_phase(tmp_path / "mission.yaml", "mine").controller.channels == load_phase("takeoff").controller.channels
+
+
+def test_a_channel_written_beside_from_phase_with_another_law_replaces_its_adaptation():
+    beside = {"controller": {"channel_sets": {"fixed_wing": {"delta_e": {"adaptation": {"law": "none"}}}}}}
+    fixed_wing = load_phase("mission", overrides=beside).controller.channel_sets["fixed_wing"]
+    assert fixed_wing.delta_e.adaptation.law == "none"
+    assert fixed_wing.delta_e.gains == load_phase("cruise").controller.channels.delta_e.gains
+
+
+def test_a_referenced_phase_that_is_not_one_is_named(tmp_path):
+    data = yaml.safe_load(phase_file("takeoff")[0])
+    bad_controller = {**data, "controller": [1]}
+    (tmp_path / "list-controller.yaml").write_text(yaml.safe_dump(bad_controller))
+    path = write_mission(tmp_path, lambda sets: sets["landing"].update(from_phase=str(tmp_path / "list-controller.yaml")))
+    with pytest.raises(PhaseConfigError, match=r"landing\.from_phase: .*list-controller\.yaml has no controller\.channels"):
+        load_phase(path, "paper_scheme")
+    bad_preset = {**data, "presets": {"paper_scheme": None}}
+    (tmp_path / "null-preset.yaml").write_text(yaml.safe_dump(bad_preset))
+    path = write_mission(tmp_path, lambda sets: sets["landing"].update(from_phase=str(tmp_path / "null-preset.yaml")))
+    with pytest.raises(PhaseConfigError, match=r"landing\.from_phase: .*null-preset\.yaml: presets\.paper_scheme must be a mapping"):
+        load_phase(path, "paper_scheme")
+    with pytest.raises(PhaseConfigError, match=r"null-preset\.yaml: presets\.paper_scheme must be a mapping"):
+        load_phase(tmp_path / "null-preset.yaml")

@@ -10,8 +10,9 @@ its own section from ROS parameters with the same models.
 validation (``--preset NAME``); the file itself is the default preset.
 
 A channel set (``controller.channels``, or ``controller.channel_sets.<name>`` in a mission)
-may be written ``{from_phase: NAME}``: phase NAME's ``controller.channels``, under NAME's
-preset of the same name as this file's if NAME has one (else NAME's default), with any
+may be written ``{from_phase: NAME}``: phase NAME's ``controller.channels`` (NAME a shipped
+phase or a file, relative to the referring file's folder), under NAME's preset of the name
+the referring phase is loaded with if NAME defines one (else NAME's default), with any
 channels written beside ``from_phase`` merged over them. So the mission flies the single
 phases' channels and cannot drift from them.
 """
@@ -356,8 +357,9 @@ CHANNELS_FROM = "from_phase"
 """The key of a channel set that takes another phase file's ``controller.channels``."""
 
 
-def _read_phase(name_or_path: str | Path) -> tuple[dict, str]:
-    """(raw mapping, source) of a phase file, before presets; PhaseConfigError if it is not one."""
+def _read_phase(name_or_path: str | Path) -> tuple[dict, dict[str, dict], str]:
+    """(raw mapping without its presets, the presets, source) of a phase file;
+    PhaseConfigError naming the file, or its bad preset, if it is not one."""
     text, source = phase_file(name_or_path)
     try:
         data = yaml.safe_load(text)
@@ -365,30 +367,40 @@ def _read_phase(name_or_path: str | Path) -> tuple[dict, str]:
         raise PhaseConfigError(f"{source}: not valid YAML: {err}") from None
     if not isinstance(data, dict):
         raise PhaseConfigError(f"{source}: the top level must be a mapping")
-    return data, source
+    presets = data.pop("presets", None) or {}
+    if not isinstance(presets, dict):
+        raise PhaseConfigError(f"{source}: presets must map each preset's name to a partial phase")
+    for name, partial in presets.items():
+        if not isinstance(partial, dict):
+            raise PhaseConfigError(f"{source}: presets.{name} must be a mapping (a partial phase), not {partial!r}")
+    return data, presets, source
 
 
-def _referenced_channels(name: Any, preset: str, where: str) -> dict:
+def _referenced_channels(name: Any, preset: str, where: str, base: Path | None) -> dict:
     """Phase ``name``'s ``controller.channels`` under its preset ``preset`` (its default if it
-    has none of that name); ``where`` names the referencing key in errors."""
+    has none of that name); a relative file name is taken from ``base`` (the referring file's
+    folder; None for a shipped phase); ``where`` names the referring key in errors."""
     if not isinstance(name, str):
         raise PhaseConfigError(f"{where}: {name!r} is not a phase name or file")
+    if name not in PHASES and base is not None and not Path(name).is_absolute():
+        name = str(base / name)
     try:
-        data, source = _read_phase(name)
+        data, presets, source = _read_phase(name)
     except PhaseConfigError as err:
         raise PhaseConfigError(f"{where}: {err}") from None
-    presets = data.pop("presets", {}) or {}
-    if preset in presets:
-        data = deep_merge(data, presets[preset])
-    channels = (data.get("controller") or {}).get("channels")
+    controller = data.get("controller")
+    channels = controller.get("channels") if isinstance(controller, dict) else None
     if not isinstance(channels, dict) or CHANNELS_FROM in channels:
         raise PhaseConfigError(f"{where}: {source} has no controller.channels of its own to take")
+    if preset != "default" and preset in presets:
+        return deep_merge({"controller": controller}, presets[preset])["controller"]["channels"]
     return channels
 
 
-def resolve_channel_references(data: dict, source: str, preset: str) -> None:
+def resolve_channel_references(data: dict, source: str, preset: str, base: Path | None = None) -> None:
     """Replace, in place, each ``{from_phase: NAME, ...}`` channel set of ``data`` (the phase
-    of ``source`` merged with ``preset``) by NAME's channels with the rest merged over them."""
+    of ``source`` with its preset ``preset`` and any overrides merged) by NAME's channels with
+    the rest merged over them (:func:`_referenced_channels`; ``base`` its relative files' folder)."""
     controller = data.get("controller")
     if not isinstance(controller, dict):
         return
@@ -400,7 +412,7 @@ def resolve_channel_references(data: dict, source: str, preset: str) -> None:
         written = parent.get(key)
         if isinstance(written, dict) and CHANNELS_FROM in written:
             extra = {k: v for k, v in written.items() if k != CHANNELS_FROM}
-            taken = _referenced_channels(written[CHANNELS_FROM], preset, f"{source}: {where}.{CHANNELS_FROM}")
+            taken = _referenced_channels(written[CHANNELS_FROM], preset, f"{source}: {where}.{CHANNELS_FROM}", base)
             parent[key] = deep_merge(taken, extra)
 
 
@@ -409,8 +421,7 @@ def load_phase(name_or_path: str | Path, preset: str = "default", overrides: dic
 
     Raises PhaseConfigError naming the bad file, preset or key.
     """
-    data, source = _read_phase(name_or_path)
-    presets = data.pop("presets", {}) or {}
+    data, presets, source = _read_phase(name_or_path)
     if preset != "default":
         if preset not in presets:
             raise PhaseConfigError(f"{source}: preset {preset!r} not defined; presets: {['default', *presets]}")
@@ -419,7 +430,8 @@ def load_phase(name_or_path: str | Path, preset: str = "default", overrides: dic
     data.setdefault("preset", preset)  # a resolved file keeps the preset it was made with
     if overrides:
         data = deep_merge(data, overrides)
-    resolve_channel_references(data, source, preset)
+    base = None if str(name_or_path) in PHASES else Path(source).parent
+    resolve_channel_references(data, source, preset, base)
     try:
         return PhaseConfig.model_validate(data)
     except ValidationError as err:
