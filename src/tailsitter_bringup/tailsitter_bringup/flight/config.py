@@ -382,7 +382,7 @@ def _referenced_channels(name: Any, preset: str, where: str, base: Path | None) 
     folder; None for a shipped phase); ``where`` names the referring key in errors."""
     if not isinstance(name, str):
         raise PhaseConfigError(f"{where}: {name!r} is not a phase name or file")
-    if name not in PHASES and base is not None and not Path(name).is_absolute():
+    if name not in PHASES and base is not None:  # an absolute name stays itself under /
         name = str(base / name)
     try:
         data, presets, source = _read_phase(name)
@@ -440,5 +440,4 @@ def load_phase(name_or_path: str | Path, preset: str = "default", overrides: dic
 
 def phase_presets(name_or_path: str | Path) -> list[str]:
     """Names of the presets a phase file offers (always starting with 'default')."""
-    data = yaml.safe_load(phase_file(name_or_path)[0]) or {}
-    return ["default", *(data.get("presets") or {})]
+    return ["default", *_read_phase(name_or_path)[1]]
